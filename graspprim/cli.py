@@ -1,0 +1,42 @@
+"""The ``graspprim`` command line: one sub-command per job, each with ``--help``.
+
+Heavy imports (MuJoCo, open3d, torch) happen inside the commands so that ``--help`` is instant.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from graspprim.errors import GraspPrimError
+
+app = typer.Typer(
+    name="graspprim",
+    help="Data-driven grasp primitives for a soft suction gripper: simulate, collect, train, serve, plan.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _register() -> None:
+    """Attach the sub-commands each subpackage defines in its own ``cli`` module."""
+    from graspprim.sim_collect import cli as sim_cli
+
+    app.command("grasp", help=sim_cli.grasp.__doc__)(sim_cli.grasp)
+    app.command("demo", help=sim_cli.demo.__doc__)(sim_cli.demo)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of the console script; package errors become one red line and exit code 2."""
+    _register()
+    try:
+        app(args=argv, standalone_mode=True)
+    except GraspPrimError as exc:
+        typer.secho(f"error: {exc}", fg=typer.colors.RED, err=True)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()
