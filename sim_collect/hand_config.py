@@ -7,6 +7,7 @@ All lengths in metres, angles in degrees where the name says ``_deg``. The MJCF 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from graspprim.sim_collect.errors import ConfigError
@@ -29,8 +30,10 @@ class HandConfig:
         link_length: length of each of the 4 finger links (m); finger length l = 4 * link_length.
         fingertip_thickness: w in Fig. 3, the pad's extent along the finger (m); features slice at w/2.
         finger_width: extent of the finger across the closing plane (m).
-        root_spacing: distance between the two finger roots = full-open fingertip distance d (m),
-            since the fingers hang parallel at A = 0.
+        root_spacing: distance between the two finger roots on the palm (m).
+        splay_deg: outward angle of each straight finger at A = 0 (deg); the open hand is a V, so the
+            fingertips sweep down to their lowest point and then inward as the hand closes, which
+            lets them pinch small objects at table height.
         tendon_ratio: r in tendon length = sum(q_finger) - r * A (rad per rad of motor).
         tendon_stiffness: elastic tendon stiffness (N m / rad); after contact the squeeze grows with A.
         joint_stiffness: return springs of the 4 joints, proximal to tip (N m / rad).
@@ -42,7 +45,8 @@ class HandConfig:
     link_length: float = 0.032
     fingertip_thickness: float = 0.020
     finger_width: float = 0.030
-    root_spacing: float = 0.130
+    root_spacing: float = 0.040
+    splay_deg: float = 25.0
     tendon_ratio: float = 0.7
     tendon_stiffness: float = 0.6
     joint_stiffness: tuple[float, float, float, float] = (0.05, 0.1, 0.3, 0.6)
@@ -66,7 +70,7 @@ class HandConfig:
     @property
     def open_distance(self) -> float:
         """d in Fig. 3: fingertip distance when fully open (m)."""
-        return self.root_spacing
+        return self.root_spacing + 2 * self.finger_length * math.sin(math.radians(self.splay_deg))
 
 
 def angle_bin(angle_deg: float) -> int:

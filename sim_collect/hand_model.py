@@ -1,0 +1,138 @@
+"""MJCF of the soft suction hand, generated from a :class:`HandConfig`.
+
+The hand hangs from a wrist with x, y, z slides and a yaw hinge (position-controlled, gravity
+compensated). Two fingers of four compliant links each hang from the palm and close in the hand's
+x-z plane; one drive motor (hinge ``motor``, angle A in 0..pi rad) pulls both fingers through an
+elastic fixed tendon per finger, tendon length = sum(q_finger) - r * A. Once a finger is blocked,
+more motor angle stretches the tendon, so the squeeze grows with A (the compliance that makes the
+stop moment matter). Each link carries one suction-cup pad (``adhesion`` actuator on the link body)
+and one tactile switch (``touch`` site over the pad): 8 of each.
+
+Hand frame: origin at the centre of the palm's lower face, fingers along -z, closing along x.
+"""
+
+from __future__ import annotations
+
+from graspprim.sim_collect.hand_config import PAD_NAMES, HandConfig
+
+LINK_NAMES = ("proximal", "middle", "distal", "tip")
+FINGER_THICKNESS = 0.012  # m, link extent along the closing direction
+PAD_DEPTH = 0.003  # m, pad thickness proud of the link's inner face
+PAD_LENGTH = 0.020  # m, pad extent along the finger
+JOINT_RANGE_DEG = (0.0, 100.0)
+HAND_HOME = (0.0, 0.0, 0.4)  # m, world position of the palm centre with all wrist joints at 0
+
+
+def _finger_xml(cfg: HandConfig, side: str) -> str:
+    sign = -1.0 if side == "left" else 1.0  # left finger root at -x
+    axis = "0 -1 0" if side == "left" else "0 1 0"  # positive q closes toward the centre
+    inner_x = -sign * (FINGER_THICKNESS / 2 + PAD_DEPTH / 2)
+    half = cfg.link_length / 2
+    body_open, body_close = [], []
+    for i, (link, k) in enumerate(zip(LINK_NAMES, cfg.joint_stiffness, strict=True)):
+        if i == 0:  # the proximal link is mounted splayed outward by splay_deg
+            splay = cfg.splay_deg if side == "left" else -cfg.splay_deg
+            pos = f'{sign * cfg.root_spacing / 2:.4f} 0 0" euler="0 {splay} 0'
+        else:
+            pos = f"0 0 {-cfg.link_length:.4f}"
+        # The fingertip pad sits flush with the tip's end, so it can pinch objects lying on the table.
+        pad_z = -cfg.link_length + PAD_LENGTH / 2 + 0.001 if link == "tip" else -half
+        # The fingertip switch also covers the end face of the tip (ENVIRONMENT.md pitfall).
+        site_half_len = PAD_LENGTH / 2 + (0.004 if link == "tip" else 0.0015)
+        body_open.append(f"""
+      <body name="{side}_{link}" pos="{pos}" gravcomp="1">
+        <joint name="{side}_j{i + 1}" axis="{axis}" stiffness="{k}" damping="{cfg.joint_damping}"
+               range="{JOINT_RANGE_DEG[0]} {JOINT_RANGE_DEG[1]}" armature="0.0002"/>
+        <geom name="{side}_{link}_link" class="link" size="{FINGER_THICKNESS / 2} {cfg.finger_width / 2} {half:.4f}"
+              pos="0 0 {-half:.4f}"/>
+        <geom name="{side}_{link}_pad" class="pad" size="{PAD_DEPTH / 2} {cfg.finger_width / 2 - 0.002} {PAD_LENGTH / 2}"
+              pos="{inner_x:.4f} 0 {pad_z:.4f}"/>
+        <site name="{side}_{link}_touch" class="touch" size="{PAD_DEPTH / 2 + 0.0025} {cfg.finger_width / 2} {site_half_len}"
+              pos="{inner_x - sign * 0.001:.4f} 0 {pad_z:.4f}"/>""")
+        body_close.append("\n      </body>")
+    return "".join(body_open) + "".join(reversed(body_close))
+
+
+# Orientation of the hand frame in the wrist frame per approach: "side" points the fingers along
+# world +x, closes along world y and keeps the finger width vertical.
+MOUNT_XYAXES = {"top": "1 0 0 0 1 0", "side": "0 1 0 0 0 -1"}
+
+
+def hand_body_xml(cfg: HandConfig, approach: str = "top") -> str:
+    """The ``<body name="hand_base">`` subtree (with wrist joints) to place in a worldbody."""
+    palm_half_x = cfg.root_spacing / 2 + FINGER_THICKNESS
+    return f"""
+    <body name="hand_base" pos="{HAND_HOME[0]} {HAND_HOME[1]} {HAND_HOME[2]}" gravcomp="1">
+      <joint name="wrist_x" type="slide" axis="1 0 0" damping="5"/>
+      <joint name="wrist_y" type="slide" axis="0 1 0" damping="5"/>
+      <joint name="wrist_z" type="slide" axis="0 0 1" damping="5"/>
+      <joint name="wrist_yaw" axis="0 0 1" damping="0.5"/>
+      <body name="hand" xyaxes="{MOUNT_XYAXES[approach]}" gravcomp="1">
+      <geom name="palm" class="link" size="{palm_half_x:.4f} {cfg.finger_width / 2 + 0.005:.4f} 0.01" pos="0 0 0.01"
+            rgba="0.25 0.27 0.3 1" mass="0.3"/>
+      <site name="palm_center" pos="0 0 0" size="0.004" rgba="1 0 0 1"/>
+      <body name="motor_rotor" pos="0 0 0.03" gravcomp="1">
+        <joint name="motor" axis="0 1 0" range="0 180" armature="0.002" damping="0.05"/>
+        <geom name="rotor" type="cylinder" size="0.012 0.01" euler="90 0 0" contype="0" conaffinity="0"
+              mass="0.02" rgba="0.8 0.6 0.1 1"/>
+      </body>{_finger_xml(cfg, "left")}{_finger_xml(cfg, "right")}
+      </body>
+    </body>"""
+
+
+def hand_defaults_xml() -> str:
+    """Default classes the hand's geoms and sites use."""
+    return """
+    <default class="hand">
+      <default class="link">
+        <geom type="box" rgba="0.92 0.92 0.88 1" friction="0.1 0.005 0.0001" density="1100"
+              solref="0.004 1" priority="0"/>
+      </default>
+      <default class="pad">
+        <geom type="box" rgba="0.2 0.45 0.85 1" friction="0.1 0.005 0.0001" density="1100"
+              solref="0.006 1" solimp="0.9 0.97 0.002"/>
+      </default>
+      <default class="touch">
+        <site type="box" rgba="1 0.3 0.2 0.25" group="4"/>
+      </default>
+    </default>"""
+
+
+def hand_actuators_xml(cfg: HandConfig) -> str:
+    """Wrist position servos, the drive motor servo and the 8 suction (adhesion) actuators."""
+    adhesion = "\n".join(
+        f'    <adhesion name="suction_{pad}" body="{pad}" ctrlrange="0 1" gain="{cfg.suction_gain}"/>'
+        for pad in PAD_NAMES
+    )
+    return f"""
+  <actuator>
+    <position name="wrist_x" joint="wrist_x" kp="3000" kv="120" ctrlrange="-1 1"/>
+    <position name="wrist_y" joint="wrist_y" kp="3000" kv="120" ctrlrange="-1 1"/>
+    <position name="wrist_z" joint="wrist_z" kp="3000" kv="120" ctrlrange="-1 1"/>
+    <position name="wrist_yaw" joint="wrist_yaw" kp="50" kv="3" ctrlrange="-3.1416 3.1416"/>
+    <position name="motor" joint="motor" kp="200" kv="2" ctrlrange="0 3.1416"/>
+{adhesion}
+  </actuator>"""
+
+
+def hand_tendons_xml(cfg: HandConfig) -> str:
+    """One elastic fixed tendon per finger coupling its joints to the drive motor."""
+    out = ["  <tendon>"]
+    for side in ("left", "right"):
+        joints = "\n".join(f'      <joint joint="{side}_j{i}" coef="1"/>' for i in range(1, 5))
+        out.append(f"""    <fixed name="{side}_tendon" stiffness="{cfg.tendon_stiffness}" springlength="0">
+{joints}
+      <joint joint="motor" coef="{-cfg.tendon_ratio}"/>
+    </fixed>""")
+    out.append("  </tendon>")
+    return "\n".join(out)
+
+
+def hand_sensors_xml() -> str:
+    """The 8 tactile switches' touch sensors and the motor angle sensor."""
+    touch = "\n".join(f'    <touch name="touch_{pad}" site="{pad}_touch"/>' for pad in PAD_NAMES)
+    return f"""
+  <sensor>
+{touch}
+    <jointpos name="motor_angle" joint="motor"/>
+  </sensor>"""
