@@ -4,7 +4,7 @@ Lifecycle in the spirit of robosuite: the model is built and compiled once per (
 primitive, randomisation); :meth:`GraspEnv.reset` puts the hand at its pre-grasp standoff and
 runs the approach; :meth:`GraspEnv.step` holds a motor command for one control frame (default
 100 Hz) and returns the paper's data group {M, T, P, A, A_bin} with privileged ground truth.
-:meth:`save_state` / :meth:`restore_state` make branching rollouts cheap (``mj_getState``).
+:meth:`save_state` / :meth:`restore_state` make branching rollouts cheap (``mj_copyData``).
 """
 
 from __future__ import annotations
@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
-
 from graspprim.sim_collect.catalog import ObjectSpec
 from graspprim.sim_collect.errors import ConfigError, SimulationError
 from graspprim.sim_collect.hand_config import MOTOR_ANGLE_MAX_DEG, N_PADS, PAD_NAMES, HandConfig, angle_bin
@@ -25,7 +24,6 @@ from graspprim.sim_collect.probes import ContactProbe
 from graspprim.sim_collect.scene import SceneOptions, scene_xml
 from graspprim.sim_collect.sensors import SensorConfig, SuctionCups, draw_switch_thresholds
 
-_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
 @dataclass(frozen=True)
@@ -62,6 +60,16 @@ class Randomization:
             switch_thresholds_n=tuple(float(v) for v in draw_switch_thresholds(sensors, rng)),
             suction_tau_scale=float(rng.uniform(1 - tau_rel, 1 + tau_rel)),
         )
+
+
+@dataclass
+class Snapshot:
+    """A saved branch point of a :class:`GraspEnv` (see :meth:`GraspEnv.save_state`)."""
+
+    data: mujoco.MjData
+    vacuum_kpa: np.ndarray = field(default_factory=lambda: np.zeros(N_PADS))
+    wrist_target: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    motor_cmd_deg: float = 0.0
 
 
 @dataclass
@@ -143,7 +151,6 @@ class GraspEnv:
         self._motor_qadr = m.jnt_qposadr[m.joint("motor").id]
         wrist_qadr = [m.jnt_qposadr[m.joint(n).id] for n in ("wrist_x", "wrist_y", "wrist_z", "wrist_yaw")]
         self._wrist_qadr = np.array(wrist_qadr)
-        self._state = np.empty(mujoco.mj_stateSize(m, _STATE_SPEC))
         self._motor_cmd_deg = 0.0
         self._wrist_target = np.zeros(4)
 
@@ -176,6 +183,18 @@ class GraspEnv:
         self._frame()
         return self.observe()
 
+    def close_to(self, target_deg: float) -> list[Observation]:
+        """Close at the hand's steady motor speed until the command reaches ``target_deg``.
+
+        Returns:
+            The data group of every frame on the way (one per frame).
+        """
+        rate = self.hand.motor_speed_deg_s * self.frame_dt
+        out = []
+        while self._motor_cmd_deg < target_deg - 1e-9:
+            out.append(self.step(min(target_deg, self._motor_cmd_deg + rate)))
+        return out
+
     def run(self, duration_s: float, on_frame: Callable[[], None] | None = None) -> None:
         """Advance ``duration_s`` with the current commands (whole frames), calling ``on_frame`` after each."""
         for _ in range(max(0, round(duration_s / self.frame_dt))):
@@ -196,19 +215,26 @@ class GraspEnv:
                 on_frame()
 
     # -- branching ---------------------------------------------------------------------------
-    def save_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """Snapshot of physics, suction and commands (restore with :meth:`restore_state`)."""
-        mujoco.mj_getState(self.model, self.data, self._state, _STATE_SPEC)
-        return self._state.copy(), self._cups.vacuum_kpa.copy(), self._wrist_target.copy(), self._motor_cmd_deg
+    def save_state(self, into: Snapshot | None = None) -> Snapshot:
+        """Snapshot physics (with its derived quantities), suction and commands.
 
-    def restore_state(self, snapshot: tuple[np.ndarray, np.ndarray, np.ndarray, float]) -> None:
+        ``mj_copyData`` into a preallocated MjData (~10 us) keeps the sensor and contact values of
+        the last step too, so a restored branch observes exactly what the original did. Pass a
+        previous snapshot as ``into`` to reuse its buffers.
+        """
+        snap = into or Snapshot(mujoco.MjData(self.model))
+        mujoco.mj_copyData(snap.data, self.model, self.data)
+        snap.vacuum_kpa = self._cups.vacuum_kpa.copy()
+        snap.wrist_target = self._wrist_target.copy()
+        snap.motor_cmd_deg = self._motor_cmd_deg
+        return snap
+
+    def restore_state(self, snap: Snapshot) -> None:
         """Return to a :meth:`save_state` snapshot bit for bit."""
-        state, vacuum, wrist, motor = snapshot
-        mujoco.mj_setState(self.model, self.data, state, _STATE_SPEC)
-        self._cups.vacuum_kpa[:] = vacuum
-        self._wrist_target[:] = wrist
-        self._motor_cmd_deg = motor
-        mujoco.mj_forward(self.model, self.data)
+        mujoco.mj_copyData(self.data, self.model, snap.data)
+        self._cups.vacuum_kpa[:] = snap.vacuum_kpa
+        self._wrist_target[:] = snap.wrist_target
+        self._motor_cmd_deg = snap.motor_cmd_deg
 
     # -- observation -------------------------------------------------------------------------
     def observe(self) -> Observation:

@@ -1,0 +1,96 @@
+"""Command-line jobs of the simulation package: ``graspprim grasp`` and ``graspprim demo``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from graspprim.sim_collect.hand_config import ANGLE_BIN_DEG
+
+OBJECTS_HELP = "Object catalog YAML (default: the shipped catalog, sim_collect/objects/default.yaml)."
+DEMO_OBJECTS = (("apple", "wrapping"), ("paper_cup_70", "wrapping"), ("book", "palm"))
+
+
+def _sweep(spec, primitive: str, seed: int, step_deg: float = ANGLE_BIN_DEG):
+    """Close in ``step_deg`` steps, branching a lift-and-hold trial at each; first hold wins."""
+    from graspprim.sim_collect.env import GraspEnv
+    from graspprim.sim_collect.holding import OUTCOME_HOLD, try_hold
+
+    env = GraspEnv(spec, primitive, seed=seed)
+    env.reset()
+    trials = []
+    angle = 0.0
+    while angle <= 180.0:
+        env.close_to(angle)
+        snap = env.save_state()
+        result = try_hold(env)
+        trials.append((angle, result))
+        if result.outcome == OUTCOME_HOLD:
+            return env, trials  # env is left holding the object up in the air
+        env.restore_state(snap)
+        angle += step_deg
+    return env, trials
+
+
+def grasp(
+    name: str = typer.Argument(..., help="Object name in the catalog, e.g. apple or paper_cup_70."),
+    primitive: str = typer.Option("wrapping", help="Grasp primitive: fingertip, palm or wrapping."),
+    stop_deg: float = typer.Option(90.0, min=0.0, max=180.0, help="Motor angle A to stop closing at (deg)."),
+    objects: Path = typer.Option(None, "--objects", help=OBJECTS_HELP),
+    seed: int = typer.Option(0, help="Seed of the execution's randomisation."),
+    no_suction: bool = typer.Option(False, "--no-suction", help="Switch the vacuum pump off."),
+    png: Path = typer.Option(None, help="Write a rendered picture of the final state here."),
+) -> None:
+    """Run one grasp execution: approach, close to --stop-deg, lift 10 cm, hold 1 s, and score it."""
+    from graspprim.sim_collect.catalog import find_object, load_catalog
+    from graspprim.sim_collect.env import GraspEnv
+    from graspprim.sim_collect.holding import try_hold
+
+    spec = find_object(load_catalog(objects), name)
+    env = GraspEnv(spec, primitive, seed=seed, suction=not no_suction)
+    env.reset()
+    frames = env.close_to(stop_deg)
+    last = frames[-1] if frames else env.observe()
+    result = try_hold(env)
+    typer.echo(f"{spec.name} [{primitive}] stop at A={last.A_deg:.1f} deg (bin {last.A_bin}): "
+               f"T={''.join(map(str, last.T))} P={''.join(map(str, last.P))} -> {result.name} "
+               f"(slip {result.slip_m * 1000:.1f} mm, lifted {result.lifted_m * 1000:.0f} mm, "
+               f"peak squeeze {result.max_squeeze_n:.2f} N, deform rate {result.max_deform_rate:.3f})")
+    if png is not None:
+        from graspprim.sim_collect.render import render_rgb, save_montage
+
+        save_montage([render_rgb(env.model, env.data, lookat=(0, 0, 0.15))], [f"{spec.name}: {result.name}"], png)
+        typer.echo(f"wrote {png}")
+
+
+def demo(
+    out: Path = typer.Option(Path("demo_out"), help="Folder for the demo's outputs."),
+    objects: Path = typer.Option(None, "--objects", help=OBJECTS_HELP),
+    seed: int = typer.Option(0, help="Seed of the executions' randomisation."),
+) -> None:
+    """The main job, end to end. Today: grasp three catalog objects, stopping at the first motor-angle
+    bin whose lift-and-hold trial holds, print what happened and write a rendered PNG."""
+    from graspprim.sim_collect.catalog import find_object, load_catalog
+    from graspprim.sim_collect.render import render_rgb, save_montage
+    from rich.console import Console
+    from rich.progress import track
+    from rich.table import Table
+
+    catalog = load_catalog(objects)
+    table = Table(title="Soft-hand grasps: first motor angle that holds (5 deg bins)")
+    for col in ("object", "primitive", "stop A (deg)", "outcomes by bin", "slip (mm)", "squeeze (N)", "deform rate"):
+        table.add_column(col)
+    images, titles = [], []
+    for name, primitive in track(DEMO_OBJECTS, description="grasping"):
+        env, trials = _sweep(find_object(catalog, name), primitive, seed)
+        angle, res = trials[-1]
+        codes = "".join(r.name[0] for _, r in trials)
+        table.add_row(name, primitive, f"{angle:.0f}" if res.name == "hold" else "none", codes,
+                      f"{res.slip_m * 1000:.1f}", f"{res.max_squeeze_n:.2f}", f"{res.max_deform_rate:.3f}")
+        images.append(render_rgb(env.model, env.data, lookat=(0, 0, 0.15)))
+        titles.append(f"{name} ({primitive}): {res.name} at A={angle:.0f} deg")
+    console = Console()
+    console.print(table)
+    console.print("outcomes by bin: d = drop/slip, h = hold, c = crush (one letter per 5 deg bin from 0 deg)")
+    png = save_montage(images, titles, out / "demo_grasps.png")
+    console.print(f"wrote {png}")
