@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
+
 from graspprim.sim_collect.hand_config import ANGLE_BIN_DEG
 
 OBJECTS_HELP = "Object catalog YAML (default: the shipped catalog, sim_collect/objects/default.yaml)."
@@ -70,11 +71,12 @@ def demo(
 ) -> None:
     """The main job, end to end. Today: grasp three catalog objects, stopping at the first motor-angle
     bin whose lift-and-hold trial holds, print what happened and write a rendered PNG."""
-    from graspprim.sim_collect.catalog import find_object, load_catalog
-    from graspprim.sim_collect.render import render_rgb, save_montage
     from rich.console import Console
     from rich.progress import track
     from rich.table import Table
+
+    from graspprim.sim_collect.catalog import find_object, load_catalog
+    from graspprim.sim_collect.render import render_rgb, save_montage
 
     catalog = load_catalog(objects)
     table = Table(title="Soft-hand grasps: first motor angle that holds (5 deg bins)")

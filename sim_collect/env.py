@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
+
 from graspprim.sim_collect.catalog import ObjectSpec
 from graspprim.sim_collect.errors import ConfigError, SimulationError
 from graspprim.sim_collect.hand_config import MOTOR_ANGLE_MAX_DEG, N_PADS, PAD_NAMES, HandConfig, angle_bin
@@ -23,7 +24,6 @@ from graspprim.sim_collect.primitives import GraspPose, check_primitive, plan_gr
 from graspprim.sim_collect.probes import ContactProbe
 from graspprim.sim_collect.scene import SceneOptions, scene_xml
 from graspprim.sim_collect.sensors import SensorConfig, SuctionCups, draw_switch_thresholds
-
 
 
 @dataclass(frozen=True)
@@ -146,8 +146,10 @@ class GraspEnv:
         m = self.model
         self._act_wrist = np.array([m.actuator(n).id for n in ("wrist_x", "wrist_y", "wrist_z", "wrist_yaw")])
         self._act_motor = m.actuator("motor").id
-        self._act_suction = np.array([m.actuator(f"suction_{p}").id for p in PAD_NAMES])
-        self._touch_adr = np.array([m.sensor_adr[m.sensor(f"touch_{p}").id] for p in PAD_NAMES])
+        suction0 = m.actuator(f"suction_{PAD_NAMES[0]}").id  # declared back to back in hand_actuators_xml
+        self._act_suction = slice(suction0, suction0 + N_PADS)
+        touch0 = m.sensor_adr[m.sensor(f"touch_{PAD_NAMES[0]}").id]  # the 8 touch sensors are contiguous
+        self._touch = slice(touch0, touch0 + N_PADS)
         self._motor_qadr = m.jnt_qposadr[m.joint("motor").id]
         wrist_qadr = [m.jnt_qposadr[m.joint(n).id] for n in ("wrist_x", "wrist_y", "wrist_z", "wrist_yaw")]
         self._wrist_qadr = np.array(wrist_qadr)
@@ -240,7 +242,7 @@ class GraspEnv:
     def observe(self) -> Observation:
         """The current data group and ground truth (no physics is advanced)."""
         d = self.data
-        touch = d.sensordata[self._touch_adr].copy()
+        touch = d.sensordata[self._touch].copy()
         a_deg = math.degrees(d.qpos[self._motor_qadr])
         return Observation(
             M=self.pose.code,

@@ -128,11 +128,46 @@ def hand_tendons_xml(cfg: HandConfig) -> str:
     return "\n".join(out)
 
 
-def hand_sensors_xml() -> str:
-    """The 8 tactile switches' touch sensors and the motor angle sensor."""
+PAD_CONTACT_DATA = "found force pos"  # 1 + 3 + 3 values per pad sensor
+PAD_CONTACT_DIM = 7
+
+
+def hand_sensors_xml(object_body: str = "object") -> str:
+    """Sensors: the 8 tactile switches' touch sites, the motor angle, and contact sensors.
+
+    The contact sensors (computed by MuJoCo in C, so reading them costs nothing in Python) give,
+    per pad, the net force and force-weighted centroid of its contacts with the object (the
+    suction model's coverage test), and per finger the net force it applies (the squeeze).
+    ``subtree2`` also matches a flexcomp cup's node bodies.
+    """
     touch = "\n".join(f'    <touch name="touch_{pad}" site="{pad}_touch"/>' for pad in PAD_NAMES)
+    pads = "\n".join(
+        f'    <contact name="contact_{pad}" geom1="{pad}_pad" subtree2="{object_body}" num="1" '
+        f'data="{PAD_CONTACT_DATA}" reduce="netforce"/>' for pad in PAD_NAMES)
+    fingers = "\n".join(
+        f'    <contact name="contact_{side}_finger" subtree1="{side}_proximal" subtree2="{object_body}" num="1" '
+        f'data="found force" reduce="netforce"/>' for side in ("left", "right"))
     return f"""
   <sensor>
 {touch}
     <jointpos name="motor_angle" joint="motor"/>
+{pads}
+{fingers}
   </sensor>"""
+
+
+def hand_only_xml(cfg: HandConfig, approach: str = "top") -> str:
+    """A standalone MJCF of the hand alone (no table, no object), e.g. for a viewer."""
+    return f"""<mujoco model="soft_suction_hand">
+  <compiler angle="degree" autolimits="true"/>
+  <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10"/>
+  <default>{hand_defaults_xml()}
+  </default>
+  <worldbody>
+    <light pos="0 -0.4 1.0" dir="0 0.4 -1"/>{hand_body_xml(cfg, approach)}
+  </worldbody>
+{hand_tendons_xml(cfg)}
+{hand_actuators_xml(cfg)}
+{hand_sensors_xml("hand_base")}
+</mujoco>
+"""

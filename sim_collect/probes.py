@@ -1,4 +1,4 @@
-"""Reading contacts and ground truth out of a grasp scene's MjData, vectorised.
+"""Reading contacts and ground truth out of a grasp scene's MjData.
 
 The sensor models (suction coverage) and the privileged ground truth (squeeze force, object
 position, cup deform rate, slip relative to the fingertips) all come from here.
@@ -6,10 +6,13 @@ position, cup deform rate, slip relative to the fingertips) all come from here.
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
 from graspprim.sim_collect.hand_config import PAD_NAMES
+from graspprim.sim_collect.hand_model import PAD_CONTACT_DIM
 from graspprim.sim_collect.scene import CUP_FLEX, OBJECT_BODY
 from graspprim.sim_collect.sensors import SensorConfig, pad_coverage
 
@@ -24,11 +27,12 @@ class ContactProbe:
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         self.model, self.data = model, data
-        hand_root = model.body("hand_base").id
-        self.hand_geom = model.body_rootid[model.geom_bodyid] == hand_root
         self.pad_geom_ids = np.array([model.geom(f"{p}_pad").id for p in PAD_NAMES])
-        self.pad_of_geom = np.full(model.ngeom, -1)
-        self.pad_of_geom[self.pad_geom_ids] = np.arange(len(PAD_NAMES))
+        # hand_sensors_xml declares the pad and finger contact sensors back to back: read them as slices.
+        pad0 = model.sensor_adr[model.sensor(f"contact_{PAD_NAMES[0]}").id]
+        self.pad_block = slice(pad0, pad0 + len(PAD_NAMES) * PAD_CONTACT_DIM)
+        finger0 = model.sensor_adr[model.sensor("contact_left_finger").id]
+        self.finger_block = slice(finger0, finger0 + 8)  # (found, fx, fy, fz) per finger
         # Inner face of a left pad is +x of its link frame, of a right pad -x.
         self.pad_sign = np.array([1.0 if p.startswith("left") else -1.0 for p in PAD_NAMES])
         self.tip_body_ids = np.array([model.body("left_tip").id, model.body("right_tip").id])
@@ -38,11 +42,9 @@ class ContactProbe:
             self.flex_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, CUP_FLEX)
             adr, num = model.flex_vertadr[self.flex_id], model.flex_vertnum[self.flex_id]
             self.vert_slice = slice(adr, adr + num)
-            self.object_geom = np.zeros(model.ngeom, dtype=bool)
             self.rim_vert_ids = self._rim_vertices()
         else:
             self.object_body_id = model.body(OBJECT_BODY).id
-            self.object_geom = model.geom_bodyid == self.object_body_id
 
     def _rim_vertices(self) -> np.ndarray:
         """Indices of the cup's top ring (highest z, on the outer radius) in the rest pose."""
@@ -53,48 +55,26 @@ class ContactProbe:
         r = np.linalg.norm(verts[:, :2] - verts[top, :2].mean(axis=0), axis=1)
         return np.flatnonzero(top & (r > r[top].max() - 1e-4))
 
-    # -- contacts ------------------------------------------------------------------------------
-    def _hand_object_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Indices of hand-object contacts, and the hand-side geom and object-side flag per contact."""
-        d = self.data
-        n = d.ncon
-        if n == 0:
-            empty = np.zeros(0, dtype=int)
-            return empty, empty, empty
-        con = d.contact
-        g1, g2 = con.geom1, con.geom2
-        if self.soft:
-            f1, f2 = con.flex[:, 0], con.flex[:, 1]
-            obj1, obj2 = f1 == self.flex_id, f2 == self.flex_id
-        else:
-            obj1 = (g1 >= 0) & self.object_geom[np.maximum(g1, 0)]
-            obj2 = (g2 >= 0) & self.object_geom[np.maximum(g2, 0)]
-        hand1 = (g1 >= 0) & self.hand_geom[np.maximum(g1, 0)]
-        hand2 = (g2 >= 0) & self.hand_geom[np.maximum(g2, 0)]
-        sel = (hand1 & obj2) | (hand2 & obj1)
-        idx = np.flatnonzero(sel & (con.efc_address >= 0))
-        hand_geom = np.where(hand1[idx], g1[idx], g2[idx])
-        return idx, hand_geom, con.efc_address[idx]
-
+    # -- contacts (MuJoCo contact sensors, see hand_model.hand_sensors_xml) --------------------
     def squeeze_force(self) -> float:
-        """Half the summed normal force of all hand-object contacts (N): the pinch force of a
-        symmetric two-finger grasp."""
-        idx, _, efc = self._hand_object_contacts()
-        if idx.size == 0:
-            return 0.0
-        return 0.5 * float(np.abs(self.data.efc_force[efc]).sum())
+        """Pinch force (N): the mean magnitude of the net forces the two fingers apply to the object."""
+        _, lx, ly, lz, _, rx, ry, rz = self.data.sensordata[self.finger_block].tolist()
+        return 0.5 * (math.sqrt(lx * lx + ly * ly + lz * lz) + math.sqrt(rx * rx + ry * ry + rz * rz))
 
     def covered_pads(self, cfg: SensorConfig) -> np.ndarray:
-        """(8,) bool: cups sealed by the object, from the pads' contacts (see :func:`pad_coverage`)."""
-        idx, hand_geom, _ = self._hand_object_contacts()
-        pad = self.pad_of_geom[hand_geom]
-        keep = pad >= 0
+        """(8,) bool: cups sealed by the object (see :func:`pad_coverage`)."""
         d = self.data
-        pad_xmat = d.geom_xmat[self.pad_geom_ids].reshape(-1, 3, 3)
-        pad_normal = pad_xmat[:, :, 0] * self.pad_sign[:, None]
-        con = d.contact
-        return pad_coverage(con.pos[idx[keep]], con.frame[idx[keep], :3], pad[keep],
-                            d.geom_xpos[self.pad_geom_ids], pad_normal, cfg)
+        block = d.sensordata[self.pad_block].reshape(len(PAD_NAMES), PAD_CONTACT_DIM)  # found, force, centroid
+        covered = np.zeros(len(PAD_NAMES), dtype=bool)
+        if not block[:, 0].any():
+            return covered
+        xmat, xpos = d.geom_xmat, d.geom_xpos
+        for i, row in enumerate(block.tolist()):
+            if row[0] > 0:
+                g = self.pad_geom_ids[i]
+                normal = xmat[g, 0::3] * self.pad_sign[i]  # the link's x axis, pointing at the object
+                covered[i] = pad_coverage(row[1:4], row[4:7], xpos[g].tolist(), normal.tolist(), cfg)
+        return covered
 
     # -- ground truth --------------------------------------------------------------------------
     def object_position(self) -> np.ndarray:

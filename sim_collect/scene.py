@@ -117,7 +117,7 @@ def _soft_cup_xml(spec: ObjectSpec, friction: float, mass: float) -> str:
     radius = 0.5 * (s["radius_top"] + s["radius_bottom"])
     h = s["height"]
     return f"""
-    <flexcomp name="{CUP_FLEX}" type="cylinder" count="9 9 6" spacing="{radius / 4:.5f} {radius / 4:.5f} {h / 5:.5f}"
+    <flexcomp name="{CUP_FLEX}" type="cylinder" count="7 7 5" spacing="{radius / 3:.5f} {radius / 3:.5f} {h / 4:.5f}"
               pos="0 0 {h / 2:.5f}" dim="2" dof="trilinear" radius="0.0008" mass="{mass:.6f}"
               rgba="0.95 0.95 0.9 1">
       <edge equality="false"/>
@@ -204,6 +204,6 @@ def scene_xml(spec: ObjectSpec, hand: HandConfig | None = None, options: SceneOp
   </worldbody>
 {hand_tendons_xml(hand)}
 {hand_actuators_xml(hand)}
-{hand_sensors_xml()}
+{hand_sensors_xml(OBJECT_BODY)}
 </mujoco>
 """

@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,62 +77,57 @@ class SuctionCups:
         self.tau_cover_s = cfg.tau_cover_s * tau_scale
         self.tau_leak_s = cfg.tau_leak_s * tau_scale
         self.vacuum_kpa = np.zeros(N_PADS)
+        self._gain_dt = -1.0
+        self._gains = (0.0, 0.0)
 
     def update(self, covered: np.ndarray, dt: float, enabled: bool = True) -> None:
         """Advance the exact first-order lag by ``dt`` seconds given which cups are covered (8,)."""
-        target = np.where(covered & enabled, self.cfg.vacuum_supply_kpa, 0.0)
-        tau = np.where(covered & enabled, self.tau_cover_s, self.tau_leak_s)
-        self.vacuum_kpa += (target - self.vacuum_kpa) * (1.0 - np.exp(-dt / tau))
+        if dt != self._gain_dt:  # the frame period is fixed, so the exp() is computed once
+            self._gain_dt = dt
+            self._gains = (1.0 - math.exp(-dt / self.tau_cover_s), 1.0 - math.exp(-dt / self.tau_leak_s))
+        gain_cover, gain_leak = self._gains
+        sealed = covered if enabled else np.zeros_like(covered)
+        self.vacuum_kpa += (sealed * self.cfg.vacuum_supply_kpa - self.vacuum_kpa) * (
+            gain_leak + sealed * (gain_cover - gain_leak))
 
     def bits(self) -> np.ndarray:
         """P: 1 where the vacuum has passed the threshold, shape (8,), uint8."""
         return (self.vacuum_kpa >= self.cfg.vacuum_threshold_kpa).astype(np.uint8)
 
     def suction_level(self) -> np.ndarray:
-        """Adhesion control in 0..1, proportional to the vacuum, shape (8,)."""
-        return np.clip(self.vacuum_kpa / self.cfg.vacuum_supply_kpa, 0.0, 1.0)
+        """Adhesion control in 0..1, proportional to the vacuum, shape (8,).
+
+        The lag keeps the vacuum between 0 and the supply level, so no clipping is needed.
+        """
+        return self.vacuum_kpa * (1.0 / self.cfg.vacuum_supply_kpa)
 
 
 def pad_coverage(
-    contact_pos_world: np.ndarray,
-    contact_normal_world: np.ndarray,
-    contact_pad: np.ndarray,
-    pad_center_world: np.ndarray,
-    pad_normal_world: np.ndarray,
+    net_force_world: Sequence[float],
+    centroid_world: Sequence[float],
+    pad_center_world: Sequence[float],
+    pad_normal_world: Sequence[float],
     cfg: SensorConfig,
-) -> np.ndarray:
-    """Which cups the object seals, from the pads' contacts with it.
+) -> bool:
+    """Whether the object seals one cup, from its pad's contacts with the object.
 
-    A cup is covered when the pad has contacts with the object whose normals are aligned with the
-    pad's normal and whose centroid lies within ``cup_radius`` of the pad centre in the pad plane
-    (a surface that spans the cup, not an edge grazing the pad).
+    A cup is covered when its pad touches the object with a net force aligned with the pad's
+    normal (pressed on, not dragged along) and the force-weighted centroid of the contacts lies
+    within ``cup_radius`` of the pad centre in the pad plane (a surface spanning the cup, not an
+    edge grazing the pad's rim). Plain floats: this runs for every touching pad at every frame.
 
     Args:
-        contact_pos_world: (k, 3) positions of pad-object contacts (m).
-        contact_normal_world: (k, 3) contact normals.
-        contact_pad: (k,) pad index 0..7 of each contact.
-        pad_center_world: (8, 3) pad centres (m).
-        pad_normal_world: (8, 3) inward unit normals of the pads.
+        net_force_world: (3,) net contact force on the pad (N).
+        centroid_world: (3,) force-weighted contact centroid (m).
+        pad_center_world: (3,) pad centre (m).
+        pad_normal_world: (3,) unit normal of the pad.
         cfg: sensor parameters.
-
-    Returns:
-        (8,) bool.
     """
-    covered = np.zeros(N_PADS, dtype=bool)
-    if contact_pad.size == 0:
-        return covered
-    align = np.abs(np.einsum("ij,ij->i", contact_normal_world, pad_normal_world[contact_pad]))
-    ok = align >= cfg.cover_cos_min
-    if not ok.any():
-        return covered
-    pads = contact_pad[ok]
-    counts = np.bincount(pads, minlength=N_PADS)
-    sums = np.zeros((N_PADS, 3))
-    np.add.at(sums, pads, contact_pos_world[ok])
-    has = counts > 0
-    centroid = sums[has] / counts[has, None]
-    offset = centroid - pad_center_world[has]
-    normal = pad_normal_world[has]
-    in_plane = offset - np.einsum("ij,ij->i", offset, normal)[:, None] * normal
-    covered[has] = np.linalg.norm(in_plane, axis=1) <= cfg.cup_radius
-    return covered
+    fx, fy, fz = net_force_world
+    nx, ny, nz = pad_normal_world
+    ox, oy, oz = (p - c for p, c in zip(centroid_world, pad_center_world, strict=True))
+    mag2 = fx * fx + fy * fy + fz * fz
+    fn = fx * nx + fy * ny + fz * nz
+    on = ox * nx + oy * ny + oz * nz
+    return (mag2 > 0 and fn * fn >= cfg.cover_cos_min**2 * mag2
+            and ox * ox + oy * oy + oz * oz - on * on <= cfg.cup_radius**2)

@@ -1,0 +1,101 @@
+"""Simulation speed: GraspEnv closing executions vs a bare ``mj_step`` loop of the same model.
+
+Runs one core, side by side in the same process, for a rigid scene (apple) and a flexcomp paper
+cup scene. Prints a table and writes ``bench/results/sim_speed.json``.
+
+    python bench/sim_speed.py [--seconds 3] [--out bench/results]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import mujoco  # noqa: E402
+
+from graspprim.sim_collect.catalog import find_object, load_catalog  # noqa: E402
+from graspprim.sim_collect.env import GraspEnv  # noqa: E402
+
+SCENES = (("rigid", "apple", "wrapping"), ("cup", "paper_cup_70", "wrapping"))
+
+
+def _env_run(env: GraspEnv, sim_seconds: float) -> tuple[float, int]:
+    """Closing executions through GraspEnv.step until ``sim_seconds`` of closing have run."""
+    steps = 0
+    t_wall = 0.0
+    while steps * env.model.opt.timestep < sim_seconds:
+        env.reset()
+        t0 = time.perf_counter()
+        frames = env.close_to(180.0)
+        t_wall += time.perf_counter() - t0
+        steps += len(frames) * env.substeps
+    return t_wall, steps
+
+
+def _bare_run(env: GraspEnv, sim_seconds: float) -> tuple[float, int]:
+    """The same closing motions replayed as bare mj_step calls (motor ramp set in Python per frame)."""
+    m, d = env.model, env.data
+    rate = env.hand.motor_speed_deg_s * env.frame_dt
+    steps = 0
+    t_wall = 0.0
+    while steps * m.opt.timestep < sim_seconds:
+        env.reset()
+        cmd = 0.0
+        t0 = time.perf_counter()
+        while cmd < 180.0:
+            cmd = min(180.0, cmd + rate)
+            d.ctrl[env._act_motor] = cmd * 3.141592653589793 / 180.0
+            mujoco.mj_step(m, d, nstep=env.substeps)
+            steps += env.substeps
+        t_wall += time.perf_counter() - t0
+    return t_wall, steps
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seconds", type=float, default=6.0, help="simulated closing time per measurement (s)")
+    parser.add_argument("--rounds", type=int, default=6, help="alternating rounds of bare and env loops")
+    parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results")
+    args = parser.parse_args()
+    catalog = load_catalog()
+    rows = []
+    for label, name, primitive in SCENES:
+        env = GraspEnv(find_object(catalog, name), primitive, seed=0)
+        _env_run(env, 0.5)  # warm-up
+        # Alternate short rounds of both loops so that load from other processes hits both alike.
+        bare_wall = bare_steps = env_wall = env_steps = 0
+        for _ in range(args.rounds):
+            w, n = _bare_run(env, args.seconds / args.rounds)
+            bare_wall, bare_steps = bare_wall + w, bare_steps + n
+            w, n = _env_run(env, args.seconds / args.rounds)
+            env_wall, env_steps = env_wall + w, env_steps + n
+        dt = env.model.opt.timestep
+        row = {
+            "scene": label, "object": name, "timestep_s": dt,
+            "bare_steps_per_s": bare_steps / bare_wall, "env_steps_per_s": env_steps / env_wall,
+            "bare_realtime_factor": bare_steps * dt / bare_wall, "env_realtime_factor": env_steps * dt / env_wall,
+        }
+        row["overhead_pct"] = 100.0 * (row["bare_steps_per_s"] / row["env_steps_per_s"] - 1.0)
+        rows.append(row)
+    header = f"{'scene':<6} {'object':<14} {'bare steps/s':>13} {'env steps/s':>12} {'env RTF':>8} {'overhead':>9}"
+    print(header)
+    print("-" * len(header))
+    for r in rows:
+        print(f"{r['scene']:<6} {r['object']:<14} {r['bare_steps_per_s']:>13,.0f} {r['env_steps_per_s']:>12,.0f} "
+              f"{r['env_realtime_factor']:>7.1f}x {r['overhead_pct']:>8.1f}%")
+    args.out.mkdir(parents=True, exist_ok=True)
+    result = {"benchmark": "sim_speed", "machine": platform.processor() or platform.machine(),
+              "mujoco": mujoco.__version__, "targets": {"overhead_pct_max": 15, "rigid_rtf_min": 50, "cup_rtf_min": 4},
+              "rows": rows}
+    (args.out / "sim_speed.json").write_text(json.dumps(result, indent=2))
+    print(f"wrote {args.out / 'sim_speed.json'}")
+
+
+if __name__ == "__main__":
+    main()

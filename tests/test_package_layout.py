@@ -1,0 +1,63 @@
+"""The distribution installs graspprim.<folder> subpackages and nothing generic at the top level."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+REPO = Path(__file__).resolve().parents[1]
+FOLDERS = ("sim_collect", "dataset", "features", "models", "planners", "service", "bench", "tests")
+
+
+def test_subpackages_map_to_the_top_level_folders():
+    import importlib
+
+    for folder in FOLDERS:
+        module = importlib.import_module(f"graspprim.{folder}")
+        assert Path(module.__file__).resolve().parent == REPO / folder
+
+
+def test_no_generic_top_level_module_is_installed(tmp_path):
+    probe = f"import importlib.util as u; print([n for n in {FOLDERS!r} if u.find_spec(n)])"
+    out = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_committed_mjcf_matches_the_generator():
+    from graspprim.sim_collect.catalog import find_object, load_catalog
+    from graspprim.sim_collect.hand_config import HandConfig
+    from graspprim.sim_collect.hand_model import hand_only_xml
+    from graspprim.sim_collect.scene import scene_xml
+
+    hand_dir = REPO / "sim_collect" / "hand"
+    assert (hand_dir / "soft_hand.xml").read_text() == hand_only_xml(HandConfig())
+    assert (hand_dir / "scene.xml").read_text() == scene_xml(find_object(load_catalog(), "paper_cup_70"))
+
+
+def test_every_command_has_help():
+    from graspprim.cli import _register, app
+
+    _register()
+    runner = CliRunner()
+    top = runner.invoke(app, ["--help"])
+    assert top.exit_code == 0
+    commands = [c.name for c in app.registered_commands] + [g.name for g in app.registered_groups]
+    assert {"grasp", "demo"} <= set(commands)
+    for name in commands:
+        result = runner.invoke(app, [name, "--help"])
+        assert result.exit_code == 0, name
+        assert "Usage" in result.output
+
+
+def test_grasp_command_reports_outcome_and_bad_input(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "graspprim.cli", "grasp", "tissue_box", "--stop-deg", "120",
+                          "--png", str(tmp_path / "g.png")], capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert "tissue_box [wrapping]" in out.stdout and "-> hold" in out.stdout
+    assert (tmp_path / "g.png").stat().st_size > 10_000
+    bad = subprocess.run([sys.executable, "-m", "graspprim.cli", "grasp", "unicorn"], capture_output=True,
+                         text=True, cwd=tmp_path)
+    assert bad.returncode == 2 and "no object named 'unicorn'" in bad.stderr
