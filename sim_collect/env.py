@@ -4,7 +4,7 @@ Lifecycle in the spirit of robosuite: the model is built and compiled once per (
 primitive, randomisation); :meth:`GraspEnv.reset` puts the hand at its pre-grasp standoff and
 runs the approach; :meth:`GraspEnv.step` holds a motor command for one control frame (default
 100 Hz) and returns the paper's data group {M, T, P, A, A_bin} with privileged ground truth.
-:meth:`save_state` / :meth:`restore_state` make branching rollouts cheap (``mj_copyData``).
+:meth:`save_state` / :meth:`restore_state` make branching rollouts cheap (``mj_getState``).
 """
 
 from __future__ import annotations
@@ -24,6 +24,8 @@ from graspprim.sim_collect.primitives import GraspPose, check_primitive, plan_gr
 from graspprim.sim_collect.probes import ContactProbe
 from graspprim.sim_collect.scene import SceneOptions, scene_xml
 from graspprim.sim_collect.sensors import SensorConfig, SuctionCups, draw_switch_thresholds
+
+_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
 @dataclass(frozen=True)
@@ -62,14 +64,21 @@ class Randomization:
         )
 
 
-@dataclass
+@dataclass(frozen=True)
 class Snapshot:
-    """A saved branch point of a :class:`GraspEnv` (see :meth:`GraspEnv.save_state`)."""
+    """A saved branch point of a :class:`GraspEnv` (see :meth:`GraspEnv.save_state`).
 
-    data: mujoco.MjData
-    vacuum_kpa: np.ndarray = field(default_factory=lambda: np.zeros(N_PADS))
-    wrist_target: np.ndarray = field(default_factory=lambda: np.zeros(4))
-    motor_cmd_deg: float = 0.0
+    Attributes:
+        state: MuJoCo's full integration state (``mjSTATE_INTEGRATION``).
+        vacuum_kpa: the 8 cups' vacuum (kPa).
+        wrist_target: wrist servo targets (x, y, z in m relative to the home pose, yaw in rad).
+        motor_cmd_deg: drive motor command (deg).
+    """
+
+    state: np.ndarray
+    vacuum_kpa: np.ndarray
+    wrist_target: np.ndarray
+    motor_cmd_deg: float
 
 
 @dataclass
@@ -155,6 +164,7 @@ class GraspEnv:
         self._wrist_qadr = np.array(wrist_qadr)
         self._motor_cmd_deg = 0.0
         self._wrist_target = np.zeros(4)
+        self._state_size = mujoco.mj_stateSize(m, _STATE_SPEC)
 
     # -- lifecycle ---------------------------------------------------------------------------
     def reset(self, approach_time_s: float = 0.3, settle_time_s: float = 0.1) -> Observation:
@@ -217,23 +227,20 @@ class GraspEnv:
                 on_frame()
 
     # -- branching ---------------------------------------------------------------------------
-    def save_state(self, into: Snapshot | None = None) -> Snapshot:
-        """Snapshot physics (with its derived quantities), suction and commands.
-
-        ``mj_copyData`` into a preallocated MjData (~10 us) keeps the sensor and contact values of
-        the last step too, so a restored branch observes exactly what the original did. Pass a
-        previous snapshot as ``into`` to reuse its buffers.
-        """
-        snap = into or Snapshot(mujoco.MjData(self.model))
-        mujoco.mj_copyData(snap.data, self.model, self.data)
-        snap.vacuum_kpa = self._cups.vacuum_kpa.copy()
-        snap.wrist_target = self._wrist_target.copy()
-        snap.motor_cmd_deg = self._motor_cmd_deg
-        return snap
+    def save_state(self) -> Snapshot:
+        """Snapshot of the physics (``mj_getState``, ~2 us), the suction state and the commands."""
+        state = np.empty(self._state_size)
+        mujoco.mj_getState(self.model, self.data, state, _STATE_SPEC)
+        return Snapshot(state, self._cups.vacuum_kpa.copy(), self._wrist_target.copy(), self._motor_cmd_deg)
 
     def restore_state(self, snap: Snapshot) -> None:
-        """Return to a :meth:`save_state` snapshot bit for bit."""
-        mujoco.mj_copyData(self.data, self.model, snap.data)
+        """Return to a :meth:`save_state` snapshot.
+
+        The simulation continues bit for bit as it did from the snapshot; derived quantities
+        (contacts, sensors) are recomputed by ``mj_forward`` so that :meth:`observe` is valid.
+        """
+        mujoco.mj_setState(self.model, self.data, snap.state, _STATE_SPEC)
+        mujoco.mj_forward(self.model, self.data)
         self._cups.vacuum_kpa[:] = snap.vacuum_kpa
         self._wrist_target[:] = snap.wrist_target
         self._motor_cmd_deg = snap.motor_cmd_deg

@@ -9,6 +9,7 @@ squeezed. Thin boxes standing on edge sit in a stand (two slotted blocks under t
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -184,7 +185,6 @@ def scene_xml(spec: ObjectSpec, hand: HandConfig | None = None, options: SceneOp
     return f"""<mujoco model="grasp_{spec.name}">
   <compiler angle="degree" autolimits="true"/>
   <option timestep="{opt.timestep}" integrator="{integrator}" cone="elliptic" impratio="10"/>
-  <size memory="64M"/>
   <visual>
     <global offwidth="640" offheight="480"/>
     <quality shadowsize="0"/>
@@ -207,3 +207,13 @@ def scene_xml(spec: ObjectSpec, hand: HandConfig | None = None, options: SceneOp
 {hand_sensors_xml(OBJECT_BODY)}
 </mujoco>
 """
+
+
+def write_reference_mjcf(folder: str | Path) -> None:
+    """Regenerate the committed ``soft_hand.xml`` and ``scene.xml`` (7 cm paper cup) in ``folder``."""
+    from graspprim.sim_collect.catalog import find_object, load_catalog
+    from graspprim.sim_collect.hand_model import hand_only_xml
+
+    folder = Path(folder)
+    (folder / "soft_hand.xml").write_text(hand_only_xml(HandConfig()))
+    (folder / "scene.xml").write_text(scene_xml(find_object(load_catalog(), "paper_cup_70")))

@@ -33,8 +33,9 @@ def test_committed_mjcf_matches_the_generator():
     from graspprim.sim_collect.scene import scene_xml
 
     hand_dir = REPO / "sim_collect" / "hand"
-    assert (hand_dir / "soft_hand.xml").read_text() == hand_only_xml(HandConfig())
-    assert (hand_dir / "scene.xml").read_text() == scene_xml(find_object(load_catalog(), "paper_cup_70"))
+    regenerate = "regenerate with graspprim.sim_collect.scene.write_reference_mjcf('sim_collect/hand')"
+    assert (hand_dir / "soft_hand.xml").read_text() == hand_only_xml(HandConfig()), regenerate
+    assert (hand_dir / "scene.xml").read_text() == scene_xml(find_object(load_catalog(), "paper_cup_70")), regenerate
 
 
 def test_every_command_has_help():

@@ -1,7 +1,6 @@
 <mujoco model="grasp_paper_cup_70">
   <compiler angle="degree" autolimits="true"/>
   <option timestep="0.002" integrator="discrete" cone="elliptic" impratio="10"/>
-  <size memory="64M"/>
   <visual>
     <global offwidth="640" offheight="480"/>
     <quality shadowsize="0"/>
