@@ -96,3 +96,43 @@ def demo(
     console.print("outcomes by bin: d = drop/slip, h = hold, c = crush (one letter per 5 deg bin from 0 deg)")
     png = save_montage(images, titles, out / "demo_grasps.png")
     console.print(f"wrote {png}")
+
+
+def collect(
+    out: Path = typer.Option(..., "--out", help="Dataset folder (LeRobot v3.0 layout)."),
+    episodes: int = typer.Option(..., "--episodes", min=1, help="Number of grasp executions."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the episodes' randomisation."),
+    objects: Path = typer.Option(None, "--objects", help=OBJECTS_HELP),
+    workers: int = typer.Option(1, "--workers", min=1, help="Parallel worker processes (or Ray CPUs)."),
+    backend: str = typer.Option("local", "--backend", help="local (processes) or ray."),
+    address: str = typer.Option(None, "--address", help="Ray cluster address; default starts one on loopback."),
+    resume: bool = typer.Option(False, "--resume", help="Continue an interrupted collection in --out."),
+    fps: int = typer.Option(100, "--fps", help="Rate of the data groups (Hz); divides the 500 Hz physics."),
+    primitive_mix: str = typer.Option("rule", "--primitive-mix",
+                                      help="rule: the paper's width/thickness rule; all: every primitive."),
+) -> None:
+    """Collect physics-labelled grasp executions into a LeRobot v3.0 dataset (resumable)."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from graspprim.sim_collect.collect import CollectConfig
+    from graspprim.sim_collect.collect import collect as run_collect
+    from graspprim.sim_collect.summary import print_summary
+
+    cfg = CollectConfig(out=out, episodes=episodes, seed=seed, objects=objects, workers=workers, backend=backend,
+                        address=address, resume=resume, fps=fps, primitive_mix=primitive_mix)
+    columns = (TextColumn("collecting"), BarColumn(), MofNCompleteColumn(),
+               TextColumn("{task.fields[rate]:.2f} episodes/s"), TimeRemainingColumn())
+    with Progress(*columns) as progress:
+        task = progress.add_task("collect", total=episodes, rate=0.0)
+        new = [0]
+
+        def start(_planned: int, skipped: int) -> None:
+            progress.advance(task, skipped)
+
+        def advance(_result) -> None:
+            new[0] += 1
+            progress.advance(task)
+            progress.update(task, rate=new[0] / max(progress.tasks[task].elapsed or 0.0, 1e-9))
+
+        run_collect(cfg, on_start=start, on_episode=advance)
+    print_summary(out)

@@ -1,0 +1,138 @@
+"""One grasp execution as a data episode: plan, closing rollout, oracle labels, frames.
+
+An episode is fully determined by (catalog object, primitive, seed, episode index): its
+randomisation is drawn from ``SeedSequence([seed, index])``, so any worker on any backend
+produces the same bytes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from graspprim.sim_collect.catalog import ObjectSpec
+from graspprim.sim_collect.env import GraspEnv, Observation, Randomization
+from graspprim.sim_collect.errors import ConfigError
+from graspprim.sim_collect.hand_config import MOTOR_ANGLE_MAX_DEG, HandConfig
+from graspprim.sim_collect.oracle import FrameLabels, label_execution
+from graspprim.sim_collect.primitives import PRIMITIVES
+from graspprim.sim_collect.rule import rule_primitive
+
+PRIMITIVE_MIXES = ("rule", "all")
+
+
+@dataclass(frozen=True)
+class EpisodePlan:
+    """What one episode executes.
+
+    Attributes:
+        index: episode index in the dataset (0-based, dense).
+        object_name: catalog object.
+        primitive: grasp primitive to execute.
+        seed: the collection's seed (the draw uses ``SeedSequence([seed, index])``).
+    """
+
+    index: int
+    object_name: str
+    primitive: str
+    seed: int
+
+    @property
+    def task(self) -> str:
+        """LeRobot task string, e.g. ``grasp paper_cup_70 with wrapping``."""
+        return f"grasp {self.object_name} with {self.primitive}"
+
+
+def plan_episodes(objects: list[ObjectSpec], n_episodes: int, seed: int, mix: str = "rule",
+                  hand: HandConfig | None = None) -> list[EpisodePlan]:
+    """Cycle through the catalog: each object with its rule primitive (``rule``) or with each
+    primitive in turn (``all``, for primitive-choice labels)."""
+    if mix not in PRIMITIVE_MIXES:
+        raise ConfigError(f"primitive_mix must be one of {list(PRIMITIVE_MIXES)}, got {mix!r}")
+    if n_episodes < 1:
+        raise ConfigError(f"episodes must be >= 1, got {n_episodes}")
+    if mix == "rule":
+        cycle = [(o.name, rule_primitive(o, hand)) for o in objects]
+    else:
+        cycle = [(o.name, p) for o in objects for p in PRIMITIVES]
+    return [EpisodePlan(i, *cycle[i % len(cycle)], seed) for i in range(n_episodes)]
+
+
+@dataclass
+class EpisodeResult:
+    """Frames, labels and metadata of one executed episode.
+
+    Attributes:
+        plan: what was executed.
+        frames: column name -> array with one row per frame (see :func:`_frame_columns`).
+        labels: the oracle's labels.
+        meta: JSON-serialisable episode metadata (object, category, primitive, seed, draw).
+        rollout_steps: physics steps of the approach and the closing rollout.
+        wall_s: wall time of the whole episode (s).
+    """
+
+    plan: EpisodePlan
+    frames: dict[str, np.ndarray]
+    labels: FrameLabels
+    meta: dict
+    rollout_steps: int
+    wall_s: float
+
+
+def _frame_columns(obs: list[Observation], labels: FrameLabels, fps: float) -> dict[str, np.ndarray]:
+    n = len(obs)
+    state = np.array([[o.M, *o.T, *o.P, o.A_deg] for o in obs], dtype=np.float32)
+    return {
+        "observation.state": state,
+        "observation.angle_bin": np.array([[o.A_bin] for o in obs], dtype=np.int64),
+        "label.stop": labels.stop[:, None],
+        "label.outcome": labels.outcome[:, None],
+        "privileged.squeeze_force_n": np.array([[o.squeeze_force_n] for o in obs], dtype=np.float32),
+        "privileged.deform_rate": np.array([[o.deform_rate] for o in obs], dtype=np.float32),
+        "privileged.object_pos_world": np.array([o.object_pos_world for o in obs], dtype=np.float32),
+        "privileged.touch_n": np.array([o.touch_n for o in obs], dtype=np.float32),
+        "privileged.vacuum_kpa": np.array([o.vacuum_kpa for o in obs], dtype=np.float32),
+        "privileged.trial_slip_m": labels.trial_slip_m[:, None],
+        "frame_index": np.arange(n, dtype=np.int64),
+        "timestamp": (np.arange(n) / fps).astype(np.float32),
+    }
+
+
+def run_episode(plan: EpisodePlan, spec: ObjectSpec, hand: HandConfig | None = None, fps: float = 100.0,
+                exhaustive_oracle: bool = False) -> EpisodeResult:
+    """Execute ``plan``: approach, close at a steady rate to 180 deg logging every frame, label.
+
+    Args:
+        plan: the episode.
+        spec: its catalog object.
+        hand: hand parameters.
+        fps: logging (and control) rate (Hz).
+        exhaustive_oracle: run a trial at every frame (slow; for checking the search).
+    """
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(np.random.SeedSequence([plan.seed, plan.index]))
+    draw = Randomization.draw(rng)
+    env = GraspEnv(spec, plan.primitive, hand=hand, randomization=draw, frame_rate_hz=fps)
+    obs = [env.reset()]
+    snaps = [env.save_state()]
+    rate = env.hand.motor_speed_deg_s * env.frame_dt
+    cmd = 0.0
+    while cmd < MOTOR_ANGLE_MAX_DEG:
+        cmd = min(MOTOR_ANGLE_MAX_DEG, cmd + rate)
+        obs.append(env.step(cmd))
+        snaps.append(env.save_state())
+    rollout_steps = round(env.data.time / env.model.opt.timestep)
+    in_contact = np.array([o.squeeze_force_n > 0 for o in obs])
+    bins = np.array([o.A_bin for o in obs])
+    labels = label_execution(env, snaps, bins, in_contact, exhaustive=exhaustive_oracle)
+    meta = {
+        "episode_index": plan.index, "object": spec.name, "category": spec.category, "primitive": plan.primitive,
+        "seed": plan.seed, "draw": dataclasses.asdict(draw), "fps": fps,
+        "mass_kg": spec.mass * draw.mass_scale, "friction": spec.friction * draw.friction_scale,
+        "width_m": min(spec.extents()[:2]), "height_m": spec.extents()[2],
+    }
+    return EpisodeResult(plan, _frame_columns(obs, labels, fps), labels, meta, rollout_steps,
+                         time.perf_counter() - t0)

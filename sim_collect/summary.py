@@ -1,0 +1,68 @@
+"""End-of-collection summary: episodes, frames, paper-style groups, positives and outcomes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from graspprim.sim_collect.holding import OUTCOME_NAMES
+
+PAPER_GROUPS, PAPER_POSITIVES = 3132, 592  # paper 004 Table III
+
+
+def summarize(root: Path) -> dict:
+    """Counts of a dataset folder as a JSON-ready dict."""
+    from graspprim.dataset.reader import groups_view, load_frames
+
+    frames = load_frames(root)
+    groups = groups_view(frames)
+    episodes = frames.groupby("episode_index").first()
+    held = frames.groupby("episode_index")["stop"].max()
+
+    def outcome_table(by: str) -> dict:
+        counts = frames.groupby([by, "outcome"]).size().unstack(fill_value=0)
+        counts.columns = [OUTCOME_NAMES[int(c)] for c in counts.columns]
+        table = counts.to_dict(orient="index")
+        for key, row in table.items():
+            row["episodes"] = int((episodes[by] == key).sum())
+            row["episodes_with_hold"] = int(held[episodes.index[episodes[by] == key]].sum())
+        return table
+
+    return {
+        "episodes": int(len(episodes)), "frames": int(len(frames)), "groups": int(len(groups)),
+        "positive_groups": int(groups["stop"].sum()),
+        "positive_share_groups": float(groups["stop"].mean()),
+        "paper_positive_share_groups": PAPER_POSITIVES / PAPER_GROUPS,
+        "episodes_with_hold": int(held.sum()),
+        "per_primitive": outcome_table("primitive"), "per_category": outcome_table("category"),
+        "per_object": outcome_table("object"),
+    }
+
+
+def print_summary(root: Path) -> dict:
+    """Print the summary tables with rich and return the summary dict."""
+    from rich.console import Console
+    from rich.table import Table
+
+    s = summarize(root)
+    console = Console()
+    console.print(f"[bold]{root}[/]: {s['episodes']} episodes, {s['frames']} frames, {s['groups']} paper-style "
+                  f"groups, {s['positive_groups']} positive groups ({100 * s['positive_share_groups']:.1f} %; "
+                  f"paper: {PAPER_POSITIVES}/{PAPER_GROUPS} = {100 * s['paper_positive_share_groups']:.1f} %), "
+                  f"{s['episodes_with_hold']} executions reach a hold")
+    for key, title in (("per_primitive", "primitive"), ("per_category", "category")):
+        table = Table(title=f"outcome of stopping at each frame, per {title}")
+        for col in (title, "episodes", "with a hold", *OUTCOME_NAMES):
+            table.add_column(col, justify="right" if col != title else "left")
+        for name, row in sorted(s[key].items()):
+            table.add_row(str(name), str(row["episodes"]), str(row["episodes_with_hold"]),
+                          *(str(row.get(o, 0)) for o in OUTCOME_NAMES))
+        console.print(table)
+    return s
+
+
+def frames_to_first_hold(frames: pd.DataFrame) -> pd.DataFrame:
+    """One row per episode that reaches a hold: its first-hold motor angle and its primitive/object."""
+    first = frames[frames["stop"] == 1]
+    return first[["episode_index", "A_deg", "primitive", "object", "category"]].reset_index(drop=True)
