@@ -69,8 +69,7 @@ def demo(
     objects: Path = typer.Option(None, "--objects", help=OBJECTS_HELP),
     seed: int = typer.Option(0, help="Seed of the executions' randomisation."),
 ) -> None:
-    """The main job, end to end. Today: grasp three catalog objects, stopping at the first motor-angle
-    bin whose lift-and-hold trial holds, print what happened and write a rendered PNG."""
+    """The main job, end to end: grasp three catalog objects, stopping at the first angle bin that holds."""
     from rich.console import Console
     from rich.progress import track
     from rich.table import Table
