@@ -10,6 +10,7 @@ runs the approach; :meth:`GraspEnv.step` holds a motor command for one control f
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -165,6 +166,7 @@ class GraspEnv:
         self._motor_cmd_deg = 0.0
         self._wrist_target = np.zeros(4)
         self._state_size = mujoco.mj_stateSize(m, _STATE_SPEC)
+        self.physics_s = 0.0  # wall time spent inside mj_step (benchmarks compare against it)
 
     # -- lifecycle ---------------------------------------------------------------------------
     def reset(self, approach_time_s: float = 0.3, settle_time_s: float = 0.1) -> Observation:
@@ -279,7 +281,9 @@ class GraspEnv:
     def _frame(self) -> None:
         """Physics for one control frame, then the suction model (its lag is far slower than a frame)."""
         m, d = self.model, self.data
+        t0 = time.perf_counter()
         mujoco.mj_step(m, d, nstep=self.substeps)
+        self.physics_s += time.perf_counter() - t0
         covered = self.probe.covered_pads(self.sensor_cfg)
         self._cups.update(covered, self.frame_dt, enabled=self.suction)
         d.ctrl[self._act_suction] = self._cups.suction_level()

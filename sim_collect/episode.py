@@ -67,11 +67,12 @@ class EpisodeResult:
 
     Attributes:
         plan: what was executed.
-        frames: column name -> array with one row per frame (see :func:`_frame_columns`).
+        frames: feature name -> array with one row per frame (``graspprim.dataset.schema``).
         labels: the oracle's labels.
         meta: JSON-serialisable episode metadata (object, category, primitive, seed, draw).
         rollout_steps: physics steps of the approach and the closing rollout.
         wall_s: wall time of the whole episode (s).
+        physics_s: wall time spent inside ``mj_step`` (s).
     """
 
     plan: EpisodePlan
@@ -80,10 +81,11 @@ class EpisodeResult:
     meta: dict
     rollout_steps: int
     wall_s: float
+    physics_s: float
 
 
-def _frame_columns(obs: list[Observation], labels: FrameLabels, fps: float) -> dict[str, np.ndarray]:
-    n = len(obs)
+def _frame_columns(obs: list[Observation], labels: FrameLabels) -> dict[str, np.ndarray]:
+    """The dataset's per-frame features (LeRobot's bookkeeping columns are the writer's job)."""
     state = np.array([[o.M, *o.T, *o.P, o.A_deg] for o in obs], dtype=np.float32)
     return {
         "observation.state": state,
@@ -96,8 +98,6 @@ def _frame_columns(obs: list[Observation], labels: FrameLabels, fps: float) -> d
         "privileged.touch_n": np.array([o.touch_n for o in obs], dtype=np.float32),
         "privileged.vacuum_kpa": np.array([o.vacuum_kpa for o in obs], dtype=np.float32),
         "privileged.trial_slip_m": labels.trial_slip_m[:, None],
-        "frame_index": np.arange(n, dtype=np.int64),
-        "timestamp": (np.arange(n) / fps).astype(np.float32),
     }
 
 
@@ -134,5 +134,5 @@ def run_episode(plan: EpisodePlan, spec: ObjectSpec, hand: HandConfig | None = N
         "mass_kg": spec.mass * draw.mass_scale, "friction": spec.friction * draw.friction_scale,
         "width_m": min(spec.extents()[:2]), "height_m": spec.extents()[2],
     }
-    return EpisodeResult(plan, _frame_columns(obs, labels, fps), labels, meta, rollout_steps,
-                         time.perf_counter() - t0)
+    return EpisodeResult(plan, _frame_columns(obs, labels), labels, meta, rollout_steps,
+                         time.perf_counter() - t0, env.physics_s)

@@ -1,0 +1,217 @@
+"""Paper 003 Sec. III: silhouettes from n viewpoints, bounding-box polyhedron, pseudo-inertia ellipsoid.
+
+Silhouettes are MuJoCo segmentation renders (EGL, 160x120 by default) of a small MJCF holding the object's
+primitive geom at the origin. Each silhouette's bounding box gives four planes through the camera centre;
+their half-spaces A x <= d (eq. 1) bound a polyhedron containing the visual hull. An interior point comes
+from a linear programme (Chebyshev centre), the vertices from half-space intersection (scipy/qhull). The
+vertices' central moments form the pseudo-inertia tensor whose eigenvectors/values give the axes of an
+ellipsoid, enlarged until it wraps every vertex. The object's centre is estimated by least-squares
+triangulation of the silhouette centroids' viewing rays.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+
+import numpy as np
+from scipy.optimize import linprog
+from scipy.spatial import HalfspaceIntersection
+
+from graspprim.planners.errors import PlannerError
+from graspprim.planners.object_surface import SUPPORTED_SHAPES, mesh_from_spec
+
+
+def mjcf_from_spec(spec) -> str:
+    """A minimal MJCF (string) with the object's geom at the world origin (no table, no joint)."""
+    s = spec.size
+    if spec.shape == "sphere":
+        geom = f'type="sphere" size="{s["radius"]}"'
+    elif spec.shape == "ellipsoid":
+        geom = f'type="ellipsoid" size="{s["rx"]} {s["ry"]} {s["rz"]}"'
+    elif spec.shape == "box":
+        geom = f'type="box" size="{s["x"] / 2} {s["y"] / 2} {s["z"] / 2}"'
+    elif spec.shape == "cylinder":
+        geom = f'type="cylinder" size="{s["radius"]} {s["height"] / 2}"'
+    elif spec.shape == "capsule":
+        geom = f'type="capsule" size="{s["radius"]}" fromto="{-s["length"] / 2} 0 0 {s["length"] / 2} 0 0"'
+    elif spec.shape == "cup":
+        v = np.asarray(mesh_from_spec(spec, resolution=12).vertices)
+        verts = " ".join(f"{x:.6f}" for x in v.ravel())
+        return (f'<mujoco model="{spec.name}"><asset><mesh name="obj" vertex="{verts}"/></asset>'
+                '<worldbody><geom type="mesh" mesh="obj"/></worldbody></mujoco>')
+    else:
+        raise PlannerError(f"object {spec.name!r}: shape {spec.shape!r} cannot be rendered; "
+                           f"supported shapes: {list(SUPPORTED_SHAPES)}")
+    return f'<mujoco model="{spec.name}"><worldbody><geom {geom}/></worldbody></mujoco>'
+
+
+@dataclasses.dataclass
+class View:
+    """One calibrated view: camera pose, frustum and the silhouette mask (H, W) bool."""
+
+    pos: np.ndarray
+    forward: np.ndarray
+    up: np.ndarray
+    right: np.ndarray
+    near: float
+    top: float
+    bottom: float
+    center: float
+    width: float
+    mask: np.ndarray
+
+    def project(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pixel (col, row) floats of world points X (n, 3) and a flag for points in front of the camera."""
+        rel = X - self.pos
+        zc = rel @ self.forward
+        xn = (rel @ self.right) * self.near / np.where(zc > 1e-9, zc, 1e-9)
+        yn = (rel @ self.up) * self.near / np.where(zc > 1e-9, zc, 1e-9)
+        H, W = self.mask.shape
+        col = ((xn - self.center) / self.width + 1.0) / 2.0 * W - 0.5
+        half_h, mid = (self.top - self.bottom) / 2.0, (self.top + self.bottom) / 2.0
+        row = (1.0 - (yn - mid) / half_h) / 2.0 * H - 0.5
+        return col, row, zc > 1e-9
+
+    def ray(self, col: float, row: float) -> np.ndarray:
+        """Unit viewing direction (3,) through pixel coordinates (col, row)."""
+        H, W = self.mask.shape
+        xn = self.center + ((col + 0.5) / W * 2.0 - 1.0) * self.width
+        yn = (self.top + self.bottom) / 2.0 + (1.0 - (row + 0.5) / H * 2.0) * (self.top - self.bottom) / 2.0
+        d = self.near * self.forward + xn * self.right + yn * self.up
+        return d / np.linalg.norm(d)
+
+    def inside(self, X: np.ndarray) -> np.ndarray:
+        """True for points (n, 3) whose projection falls on the silhouette."""
+        col, row, front = self.project(X)
+        H, W = self.mask.shape
+        c, r = np.round(col).astype(int), np.round(row).astype(int)
+        ok = front & (c >= 0) & (c < W) & (r >= 0) & (r < H)
+        out = np.zeros(len(X), dtype=bool)
+        out[ok] = self.mask[r[ok], c[ok]]
+        return out
+
+
+def view_directions(n: int) -> np.ndarray:
+    """n unit vectors spread on the sphere (Fibonacci lattice), from the object towards the cameras."""
+    k = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * k / n
+    phi = k * math.pi * (3.0 - math.sqrt(5.0))
+    r = np.sqrt(1.0 - z * z)
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+def render_silhouettes(spec, n_views: int = 13, width: int = 160, height: int = 120) -> list[View]:
+    """Segmentation renders of ``spec`` from ``n_views`` viewpoints at 4x its bounding radius.
+
+    Raises:
+        PlannerError: MuJoCo cannot create a rendering context (set MUJOCO_GL=egl or osmesa).
+    """
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_string(mjcf_from_spec(spec))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    radius = 0.5 * float(np.linalg.norm(spec.extents()))
+    try:
+        renderer = mujoco.Renderer(model, height, width)
+    except Exception as exc:  # noqa: BLE001 - any GL failure
+        raise PlannerError(f"MuJoCo rendering unavailable ({exc}); set MUJOCO_GL=egl or osmesa") from exc
+    views = []
+    try:
+        renderer.enable_segmentation_rendering()
+        opt = mujoco.MjvOption()
+        cam = mujoco.MjvCamera()
+        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        cam.lookat[:] = 0.0
+        cam.distance = 4.0 * radius
+        for d in view_directions(n_views):
+            cam.azimuth = math.degrees(math.atan2(-d[1], -d[0]))
+            cam.elevation = math.degrees(math.asin(-np.clip(d[2], -0.999, 0.999)))
+            renderer.update_scene(data, cam, scene_option=opt)
+            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+            img = renderer.render()
+            gl, gl1 = renderer.scene.camera[0], renderer.scene.camera[1]
+            fwd, up = np.array(gl.forward, float), np.array(gl.up, float)
+            pos = (np.array(gl.pos, float) + np.array(gl1.pos, float)) / 2.0  # mono = mean of the two eyes
+            # MuJoCo leaves frustum_width = 0 for perspective cameras and derives it from the aspect ratio
+            half_w = float(gl.frustum_width) or (gl.frustum_top - gl.frustum_bottom) / 2.0 * width / height
+            views.append(View(pos, fwd, up, np.cross(fwd, up), float(gl.frustum_near),
+                              float(gl.frustum_top), float(gl.frustum_bottom), float(gl.frustum_center),
+                              half_w, img[..., 0] >= 0))
+    finally:
+        renderer.close()
+    if not any(v.mask.any() for v in views):
+        raise PlannerError(f"object {spec.name!r} is invisible in every view")
+    return views
+
+
+def bounding_planes(views: list[View]) -> tuple[np.ndarray, np.ndarray]:
+    """Half-spaces A x <= d (eq. 1) from the silhouettes' bounding boxes: A (4n, 3), d (4n,)."""
+    A, d = [], []
+    for v in views:
+        rows, cols = np.nonzero(v.mask)
+        if len(rows) == 0:
+            continue
+        c0, c1, r0, r1 = cols.min() - 0.5, cols.max() + 0.5, rows.min() - 0.5, rows.max() + 0.5
+        centre_ray = v.ray((c0 + c1) / 2, (r0 + r1) / 2)
+        for a, b in (((c0, r0), (c0, r1)), ((c1, r0), (c1, r1)), ((c0, r0), (c1, r0)), ((c0, r1), (c1, r1))):
+            n = np.cross(v.ray(*a), v.ray(*b))
+            n /= np.linalg.norm(n)
+            if n @ centre_ray > 0:
+                n = -n
+            A.append(n)
+            d.append(n @ v.pos)
+    return np.array(A), np.array(d)
+
+
+def polyhedron_vertices(A: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Vertices (k, 3) of {x : A x <= d}; the interior point is the Chebyshev centre found by an LP.
+
+    Raises:
+        PlannerError: the polyhedron is empty or unbounded.
+    """
+    norms = np.linalg.norm(A, axis=1)
+    res = linprog(c=[0, 0, 0, -1.0], A_ub=np.hstack([A, norms[:, None]]), b_ub=d,
+                  bounds=[(None, None)] * 3 + [(0, None)], method="highs")
+    if not res.success or res.x[3] <= 0:
+        raise PlannerError("the silhouette planes do not enclose a volume")
+    hs = HalfspaceIntersection(np.hstack([A, -d[:, None]]), res.x[:3])
+    verts = hs.intersections
+    if not np.all(np.isfinite(verts)):
+        raise PlannerError("the silhouette polyhedron is unbounded; use more views")
+    return verts
+
+
+def triangulate_centre(views: list[View]) -> np.ndarray:
+    """Least-squares intersection (3,) of the rays through the silhouette centroids."""
+    M, b = np.zeros((3, 3)), np.zeros(3)
+    for v in views:
+        rows, cols = np.nonzero(v.mask)
+        if len(rows) == 0:
+            continue
+        r = v.ray(cols.mean(), rows.mean())
+        P = np.eye(3) - np.outer(r, r)
+        M += P
+        b += P @ v.pos
+    return np.linalg.solve(M, b)
+
+
+def preshape_ellipsoid(vertices: np.ndarray, centre: np.ndarray, margin: float = 1.05):
+    """Ellipsoid from the pseudo-inertia tensor of the polyhedron vertices (central moments mu_ijk).
+
+    Returns:
+        (centre (3,), axes (3, 3) columns = principal directions sorted by decreasing semi-axis,
+        semi_axes (3,) m), enlarged by ``margin`` beyond the farthest vertex.
+    """
+    q = vertices - vertices.mean(axis=0)
+    inertia = q.T @ q  # [[mu200, mu110, mu101], [mu110, mu020, mu011], [mu101, mu011, mu002]]
+    evals, evecs = np.linalg.eigh(inertia)
+    order = np.argsort(-evals)
+    evals, evecs = evals[order], evecs[:, order]
+    sig = np.sqrt(np.maximum(evals, 1e-18))
+    y = (vertices - centre) @ evecs
+    scale = float(np.max(np.sqrt(((y / sig) ** 2).sum(axis=1))))
+    return centre, evecs, sig * scale * margin
