@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 export PYTHONHASHSEED := 0
 
-.PHONY: demo test env system-deps lint bench clean
+.PHONY: demo test env system-deps lint bench clean lerobot-env
 
 # Debian packages the project needs: libusb for open3d, chromium for the HTML report test.
 system-deps:
@@ -17,12 +17,12 @@ system-deps:
 $(STAMP): pyproject.toml constraints.txt
 	@test -x $(PY) || python3 -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
-	$(PIP) install -q -c constraints.txt -e ".[dev]"
+	$(PIP) install -q -c constraints.txt -e ".[dev,ray]"
 	@touch $(STAMP)
 
 env: system-deps $(STAMP)
 
-test: env
+test: env lerobot-env
 	$(PY) -m pytest -q
 
 lint: env
@@ -33,6 +33,24 @@ demo: env
 
 bench: env
 	$(PY) bench/sim_speed.py
+	$(PY) bench/collect_speed.py
+	$(PY) bench/features_speed.py
+	$(PY) bench/planners_table.py
+
+# LeRobot 0.4.4 in its own venv (ENVIRONMENT.md recipe), used only by tests/test_dataset_lerobot.py to prove
+# that LeRobot itself loads our v3.0 datasets.
+LR_VENV := .venv-lerobot
+lerobot-env: $(LR_VENV)/.installed
+
+$(LR_VENV)/.installed: constraints.txt
+	@test -x $(LR_VENV)/bin/python || python3 -m venv $(LR_VENV)
+	$(LR_VENV)/bin/python -m pip install -q --upgrade pip
+	$(LR_VENV)/bin/python -m pip install -q -c constraints.txt torch==2.13.0 numpy pandas pyarrow pillow \
+		"datasets>=4.0.0,<5.0.0" "huggingface-hub>=0.34.2,<0.36.0" torchvision jsonlines "packaging>=24.2,<26" \
+		"av>=15,<16" einops draccus==0.10.0 termcolor deepdiff
+	$(LR_VENV)/bin/python -m pip install -q --no-deps lerobot==0.4.4
+	$(LR_VENV)/bin/python -m pip install -q -c constraints.txt accelerate "numpy<2.4"
+	@touch $@
 
 clean:
-	rm -rf $(VENV) demo_out .pytest_cache
+	rm -rf $(VENV) $(LR_VENV) demo_out .pytest_cache

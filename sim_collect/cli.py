@@ -115,7 +115,7 @@ def collect(
 
     from graspprim.sim_collect.collect import CollectConfig
     from graspprim.sim_collect.collect import collect as run_collect
-    from graspprim.sim_collect.summary import print_summary
+    from graspprim.sim_collect.summary import plot_first_hold, print_summary
 
     cfg = CollectConfig(out=out, episodes=episodes, seed=seed, objects=objects, workers=workers, backend=backend,
                         address=address, resume=resume, fps=fps, primitive_mix=primitive_mix)
@@ -135,3 +135,4 @@ def collect(
 
         run_collect(cfg, on_start=start, on_episode=advance)
     print_summary(out)
+    typer.echo(f"wrote {plot_first_hold(out, out / 'first_hold.png', objects)}")

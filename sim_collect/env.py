@@ -252,7 +252,8 @@ class GraspEnv:
         """The current data group and ground truth (no physics is advanced)."""
         d = self.data
         touch = d.sensordata[self._touch].copy()
-        a_deg = math.degrees(d.qpos[self._motor_qadr])
+        # The encoder reads 0..180 deg; the servo can overshoot its limits by a hair.
+        a_deg = min(max(math.degrees(d.qpos[self._motor_qadr]), 0.0), MOTOR_ANGLE_MAX_DEG)
         return Observation(
             M=self.pose.code,
             T=(touch >= self._thresholds).astype(np.uint8),

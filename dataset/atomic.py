@@ -1,0 +1,97 @@
+"""Crash-safe, deterministic file writes: temp file in the same folder, fsync, ``os.replace``, fsync the folder.
+
+A reader (or a process killed at any instant) sees either the old file or the new one, never a torn one.
+Parquet files are written with fixed options and no timestamps, so the same table gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import threading
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+__all__ = ["TMP_MARK", "atomic_write_bytes", "atomic_write_json", "atomic_write_parquet", "json_bytes",
+           "parquet_bytes"]
+
+TMP_MARK = ".tmp-"  # temp files are ".<name>.<thread>.tmp-<pid>"; every scanner ignores names starting with "."
+
+# Fixed writer options (the ones LeRobot's own writer uses), spelled out so a pyarrow default change is visible.
+_PARQUET_OPTIONS: dict[str, Any] = {
+    "compression": "snappy",
+    "use_dictionary": True,
+    "version": "2.6",
+    "data_page_version": "1.0",
+    "write_statistics": True,
+    "store_schema": True,
+}
+
+
+def _fsync_dir(folder: Path) -> None:
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that it appears whole or not at all.
+
+    Args:
+        path: Destination; its folder is created if needed.
+        data: The complete file content.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{threading.get_ident()}{TMP_MARK}{os.getpid()}")  # unique per thread
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    _fsync_dir(path.parent)
+
+
+def parquet_bytes(table: pa.Table, row_group_size: int | None = None) -> bytes:
+    """Serialise a table to Parquet bytes with the fixed writer options (deterministic for a given pyarrow).
+
+    Args:
+        table: The table; its schema metadata is kept as is.
+        row_group_size: Rows per row group (default: pyarrow's, 1 Mi rows).
+    """
+    sink = io.BytesIO()
+    pq.write_table(table, sink, row_group_size=row_group_size, **_PARQUET_OPTIONS)
+    return sink.getvalue()
+
+
+def atomic_write_parquet(path: Path, table: pa.Table) -> None:
+    """Write ``table`` to ``path`` atomically with the fixed Parquet options."""
+    atomic_write_bytes(path, parquet_bytes(table))
+
+
+def _clean_json(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {str(k): _clean_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_clean_json(v) for v in value]
+    return value
+
+
+def json_bytes(data: Any) -> bytes:
+    """Canonical JSON: sorted keys, 4-space indent, UTF-8, trailing newline, NaN/inf written as ``null``."""
+    text = json.dumps(_clean_json(data), indent=4, sort_keys=True, ensure_ascii=False, allow_nan=False)
+    return (text + "\n").encode("utf-8")
+
+
+def atomic_write_json(path: Path, data: Any) -> None:
+    """Write canonical JSON (:func:`json_bytes`) to ``path`` atomically."""
+    atomic_write_bytes(path, json_bytes(data))

@@ -1,0 +1,77 @@
+"""The paper's "data groups": runs of consecutive frames whose discretised inputs do not change.
+
+Wu et al. log a group only when the sensed state changes, so within an episode consecutive frames with
+identical discretised ``{M, T0..T7, P0..P7, A_bin}`` are one group. A merged group keeps the label the paper
+would give it: ``stop`` is the maximum over its frames (stopping anywhere in the run is the same decision) and
+``outcome`` is that of its first frame (the moment the state was first seen).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from graspprim.dataset.errors import DatasetFormatError
+from graspprim.dataset.schema import STATE_NAMES
+
+__all__ = ["GROUP_KEY_COLUMNS", "groups_view"]
+
+SWITCH_COLUMNS = [n for n in STATE_NAMES if n[0] in "TP"]
+GROUP_KEY_COLUMNS = ["M", *SWITCH_COLUMNS, "A_bin"]
+_CARRIED = ("object", "category", "primitive", "task")
+
+
+def _require(frames: pd.DataFrame, columns: list[str]) -> None:
+    missing = [c for c in columns if c not in frames.columns]
+    if missing:
+        raise DatasetFormatError(f"frames table lacks {missing}", column=missing[0])
+
+
+def groups_view(frames: pd.DataFrame) -> pd.DataFrame:
+    """Merge consecutive identical discretised frames of each episode into paper-style groups.
+
+    Args:
+        frames: One row per frame, as :func:`~graspprim.dataset.reader.load_frames` returns (needs
+            ``episode_index, frame_index, M, T0..T7, P0..P7, A_bin, A_deg, stop, outcome``).
+
+    Returns:
+        One row per group, in episode then time order: ``episode_index, group_index`` (0-based within the
+        episode), ``frame_start`` (frame_index of its first frame), ``n_frames``, the key columns ``M,
+        T0..T7, P0..P7, A_bin`` as int64 (switches thresholded at 0.5), ``A_deg`` of the first frame,
+        ``stop`` (max), ``outcome`` (first), plus ``object, category, primitive, task`` when present.
+        ``len(result)`` is the paper-style group count.
+
+    Raises:
+        DatasetFormatError: if a needed column is missing.
+    """
+    _require(frames, ["episode_index", "frame_index", *GROUP_KEY_COLUMNS, "A_deg", "stop", "outcome"])
+    df = frames.sort_values(["episode_index", "frame_index"], kind="stable").reset_index(drop=True)
+    keys = np.column_stack([
+        np.rint(df["M"].to_numpy(np.float64)).astype(np.int64),
+        (df[SWITCH_COLUMNS].to_numpy(np.float64) >= 0.5).astype(np.int64),
+        df["A_bin"].to_numpy(np.int64),
+    ]) if len(df) else np.zeros((0, len(GROUP_KEY_COLUMNS)), np.int64)
+    episode = df["episode_index"].to_numpy(np.int64)
+    new = np.ones(len(df), dtype=bool)
+    if len(df) > 1:
+        new[1:] = (episode[1:] != episode[:-1]) | (keys[1:] != keys[:-1]).any(axis=1)
+    group_id = np.cumsum(new) - 1
+    first = np.flatnonzero(new)
+    n_groups = len(first)
+    out = pd.DataFrame({"episode_index": episode[first]})
+    starts_episode = np.ones(n_groups, dtype=bool)
+    starts_episode[1:] = out["episode_index"].to_numpy()[1:] != out["episode_index"].to_numpy()[:-1]
+    episode_start = np.maximum.accumulate(np.where(starts_episode, np.arange(n_groups), 0)) if n_groups else first
+    out["group_index"] = np.arange(n_groups) - episode_start
+    out["frame_start"] = df["frame_index"].to_numpy(np.int64)[first]
+    out["n_frames"] = np.bincount(group_id, minlength=n_groups).astype(np.int64)
+    for j, name in enumerate(GROUP_KEY_COLUMNS):
+        out[name] = keys[first, j]
+    out["A_deg"] = df["A_deg"].to_numpy()[first]
+    stop = df["stop"].to_numpy(np.int64)
+    out["stop"] = np.maximum.reduceat(stop, first) if n_groups else np.zeros(0, np.int64)
+    out["outcome"] = df["outcome"].to_numpy(np.int64)[first]
+    for name in _CARRIED:
+        if name in df.columns:
+            out[name] = df[name].to_numpy()[first]
+    return out
