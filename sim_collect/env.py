@@ -243,7 +243,7 @@ class GraspEnv:
         """
         mujoco.mj_setState(self.model, self.data, snap.state, _STATE_SPEC)
         mujoco.mj_forward(self.model, self.data)
-        self._cups.vacuum_kpa[:] = snap.vacuum_kpa
+        self._cups.set_vacuum(snap.vacuum_kpa)
         self._wrist_target[:] = snap.wrist_target
         self._motor_cmd_deg = snap.motor_cmd_deg
 
@@ -282,11 +282,14 @@ class GraspEnv:
     def _frame(self) -> None:
         """Physics for one control frame, then the suction model (its lag is far slower than a frame)."""
         m, d = self.model, self.data
+        t_sim = d.time
         t0 = time.perf_counter()
         mujoco.mj_step(m, d, nstep=self.substeps)
         self.physics_s += time.perf_counter() - t0
-        covered = self.probe.covered_pads(self.sensor_cfg)
-        self._cups.update(covered, self.frame_dt, enabled=self.suction)
-        d.ctrl[self._act_suction] = self._cups.suction_level()
-        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
-            raise SimulationError(f"{self.spec.name}: simulation unstable at t={d.time:.3f} s (bad qacc)")
+        if d.time < t_sim:  # MuJoCo resets the data when it meets a bad acceleration
+            raise SimulationError(f"{self.spec.name}: simulation unstable at t={t_sim:.3f} s (MuJoCo reset it)")
+        cups = self._cups
+        was_idle = cups.idle
+        cups.update(self.probe.covered_pads(self.sensor_cfg), self.frame_dt, enabled=self.suction)
+        if not (was_idle and cups.idle):
+            d.ctrl[self._act_suction] = cups.suction_level()

@@ -11,12 +11,16 @@ import dataclasses
 import time
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
+from graspprim.dataset.schema import GEOMETRY_KEYS
 from graspprim.sim_collect.catalog import ObjectSpec
+from graspprim.sim_collect.depth_camera import DepthCameraConfig, capture_point_cloud
 from graspprim.sim_collect.env import GraspEnv, Observation, Randomization
 from graspprim.sim_collect.errors import ConfigError
 from graspprim.sim_collect.hand_config import MOTOR_ANGLE_MAX_DEG, HandConfig
+from graspprim.sim_collect.hand_model import HAND_GEOM_GROUP
 from graspprim.sim_collect.oracle import FrameLabels, label_execution
 from graspprim.sim_collect.primitives import PRIMITIVES
 from graspprim.sim_collect.rule import rule_primitive
@@ -69,7 +73,8 @@ class EpisodeResult:
         plan: what was executed.
         frames: feature name -> array with one row per frame (``graspprim.dataset.schema``).
         labels: the oracle's labels.
-        meta: JSON-serialisable episode metadata (object, category, primitive, seed, draw).
+        meta: JSON-serialisable episode metadata (object, category, primitive, seed, draw, and the
+            grasp-selection ``geometry`` of the episode's simulated depth view).
         rollout_steps: physics steps of the approach and the closing rollout.
         wall_s: wall time of the whole episode (s).
         physics_s: wall time spent inside ``mj_step`` (s).
@@ -101,6 +106,33 @@ def _frame_columns(obs: list[Observation], labels: FrameLabels) -> dict[str, np.
     }
 
 
+# The camera skips the hand's geom group: the view is of the object on the table, as before an approach.
+CAMERA = DepthCameraConfig(geomgroup=tuple(0 if g == HAND_GEOM_GROUP else 1 for g in range(6)))
+
+
+def view_geometry(env: GraspEnv, rng: np.random.Generator) -> dict[str, float]:
+    """Grasp-selection features of the best candidate in a simulated depth view of the object.
+
+    Returns the paper's descriptors (width, thickness, smoothness s, curvature c, relative
+    position h) of the top-ranked candidate and the object's height from its bounding box, in SI
+    units; NaN everywhere when the view yields no candidate.
+    """
+    from graspprim.features.errors import FeaturesError
+    from graspprim.features.selection import select_grasps
+
+    mujoco.mj_forward(env.model, env.data)
+    try:
+        result = select_grasps(capture_point_cloud(env.model, env.data, CAMERA, rng))
+    except FeaturesError:
+        result = None
+    best = result.best if result is not None else None
+    if best is None:
+        return dict.fromkeys(GEOMETRY_KEYS, float("nan"))
+    return {"width": best.width, "thickness": best.thickness, "smoothness": best.smoothness,
+            "curvature": best.curvature, "relative_position": best.relative_position,
+            "height": float(result.frame.extents[2])}
+
+
 def run_episode(plan: EpisodePlan, spec: ObjectSpec, hand: HandConfig | None = None, fps: float = 100.0,
                 exhaustive_oracle: bool = False) -> EpisodeResult:
     """Execute ``plan``: approach, close at a steady rate to 180 deg logging every frame, label.
@@ -116,6 +148,7 @@ def run_episode(plan: EpisodePlan, spec: ObjectSpec, hand: HandConfig | None = N
     rng = np.random.default_rng(np.random.SeedSequence([plan.seed, plan.index]))
     draw = Randomization.draw(rng)
     env = GraspEnv(spec, plan.primitive, hand=hand, randomization=draw, frame_rate_hz=fps)
+    geometry = view_geometry(env, rng)
     obs = [env.reset()]
     snaps = [env.save_state()]
     rate = env.hand.motor_speed_deg_s * env.frame_dt
@@ -131,8 +164,7 @@ def run_episode(plan: EpisodePlan, spec: ObjectSpec, hand: HandConfig | None = N
     meta = {
         "episode_index": plan.index, "object": spec.name, "category": spec.category, "primitive": plan.primitive,
         "seed": plan.seed, "draw": dataclasses.asdict(draw), "fps": fps,
-        "mass_kg": spec.mass * draw.mass_scale, "friction": spec.friction * draw.friction_scale,
-        "width_m": min(spec.extents()[:2]), "height_m": spec.extents()[2],
+        "geometry": geometry,
     }
     return EpisodeResult(plan, _frame_columns(obs, labels), labels, meta, rollout_steps,
                          time.perf_counter() - t0, env.physics_s)

@@ -16,6 +16,7 @@ from __future__ import annotations
 from graspprim.sim_collect.hand_config import PAD_NAMES, HandConfig
 
 LINK_NAMES = ("proximal", "middle", "distal", "tip")
+HAND_GEOM_GROUP = 2  # the depth camera's rays skip this group (the hand is not part of the object view)
 FINGER_THICKNESS = 0.012  # m, link extent along the closing direction
 PAD_DEPTH = 0.003  # m, pad thickness proud of the link's inner face
 PAD_LENGTH = 0.020  # m, pad extent along the finger
@@ -74,7 +75,7 @@ def hand_body_xml(cfg: HandConfig, approach: str = "top") -> str:
       <body name="motor_rotor" pos="0 0 0.03" gravcomp="1">
         <joint name="motor" axis="0 1 0" range="0 180" armature="0.002" damping="0.05"/>
         <geom name="rotor" type="cylinder" size="0.012 0.01" euler="90 0 0" contype="0" conaffinity="0"
-              mass="0.02" rgba="0.8 0.6 0.1 1"/>
+              mass="0.02" rgba="0.8 0.6 0.1 1" group="2"/>
       </body>{_finger_xml(cfg, "left")}{_finger_xml(cfg, "right")}
       </body>
     </body>"""
@@ -86,11 +87,11 @@ def hand_defaults_xml() -> str:
     <default class="hand">
       <default class="link">
         <geom type="box" rgba="0.92 0.92 0.88 1" friction="0.1 0.005 0.0001" density="1100"
-              solref="0.004 1" priority="0"/>
+              solref="0.004 1" priority="0" group="2"/>
       </default>
       <default class="pad">
         <geom type="box" rgba="0.2 0.45 0.85 1" friction="0.1 0.005 0.0001" density="1100"
-              solref="0.006 1" solimp="0.9 0.97 0.002"/>
+              solref="0.006 1" solimp="0.9 0.97 0.002" group="2"/>
       </default>
       <default class="touch">
         <site type="box" rgba="1 0.3 0.2 0.25" group="4"/>

@@ -34,7 +34,8 @@ class ContactProbe:
         finger0 = model.sensor_adr[model.sensor("contact_left_finger").id]
         self.finger_block = slice(finger0, finger0 + 8)  # (found, fx, fy, fz) per finger
         # Inner face of a left pad is +x of its link frame, of a right pad -x.
-        self.pad_sign = np.array([1.0 if p.startswith("left") else -1.0 for p in PAD_NAMES])
+        self.pad_sign_list = [1.0 if p.startswith("left") else -1.0 for p in PAD_NAMES]
+        self.pad_geom_list = self.pad_geom_ids.tolist()
         self.tip_body_ids = np.array([model.body("left_tip").id, model.body("right_tip").id])
         self.hand_body_id = model.body("hand").id
         self.soft = model.nflex > 0
@@ -71,9 +72,10 @@ class ContactProbe:
         xmat, xpos = d.geom_xmat, d.geom_xpos
         for i, row in enumerate(block.tolist()):
             if row[0] > 0:
-                g = self.pad_geom_ids[i]
-                normal = xmat[g, 0::3] * self.pad_sign[i]  # the link's x axis, pointing at the object
-                covered[i] = pad_coverage(row[1:4], row[4:7], xpos[g].tolist(), normal.tolist(), cfg)
+                g, sign = self.pad_geom_list[i], self.pad_sign_list[i]
+                r = xmat[g].tolist()
+                normal = (sign * r[0], sign * r[3], sign * r[6])  # the link's x axis, pointing at the object
+                covered[i] = pad_coverage(row[1:4], row[4:7], xpos[g].tolist(), normal, cfg)
         return covered
 
     # -- ground truth --------------------------------------------------------------------------

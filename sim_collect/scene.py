@@ -26,6 +26,7 @@ from graspprim.sim_collect.hand_model import (
 
 OBJECT_BODY = "object"
 APPROACHES = ("top", "side")
+CAMERA_PROXY_GROUP = 3
 CUP_FLEX = "cup"
 STANDING_FLAT_MAX_THICKNESS = 0.04  # m; thinner boxes standing on edge get a stand
 
@@ -97,9 +98,13 @@ def _frustum_vertices(r_bottom: float, r_top: float, height: float, n: int = 24)
 
 
 def _assets_xml(spec: ObjectSpec) -> str:
-    if spec.shape == "cup" and not spec.soft:
+    if spec.shape == "cup":  # the rigid cup's collision hull, or the soft cup's camera proxy
         s = spec.size
-        verts = _frustum_vertices(s["radius_bottom"], s["radius_top"], s["height"])
+        if spec.soft:  # the flexcomp is a cylinder of the mean radius (see _soft_cup_xml)
+            r_bottom = r_top = 0.5 * (s["radius_top"] + s["radius_bottom"])
+        else:
+            r_bottom, r_top = s["radius_bottom"], s["radius_top"]
+        verts = _frustum_vertices(r_bottom, r_top, s["height"])
         vtxt = " ".join(f"{v:.5f}" for v in verts.ravel())
         return f'<mesh name="object_mesh" vertex="{vtxt}"/>'
     if spec.shape == "mesh":
@@ -117,7 +122,12 @@ def _soft_cup_xml(spec: ObjectSpec, friction: float, mass: float) -> str:
     s = spec.size
     radius = 0.5 * (s["radius_top"] + s["radius_bottom"])
     h = s["height"]
+    # mj_multiRay does not see flexes: a contact-free copy of the rest shape in a geom group that renders
+    # hide by default lets the depth camera see the cup before the grasp (when it is still undeformed).
+    proxy = (f'<geom name="camera_proxy" type="mesh" mesh="object_mesh" contype="0" conaffinity="0" '
+             f'group="{CAMERA_PROXY_GROUP}" mass="0"/>')
     return f"""
+    {proxy}
     <flexcomp name="{CUP_FLEX}" type="cylinder" count="7 7 5" spacing="{radius / 3:.5f} {radius / 3:.5f} {h / 4:.5f}"
               pos="0 0 {h / 2:.5f}" dim="2" dof="trilinear" radius="0.0008" mass="{mass:.6f}"
               rgba="0.95 0.95 0.9 1">

@@ -77,6 +77,7 @@ class SuctionCups:
         self.tau_cover_s = cfg.tau_cover_s * tau_scale
         self.tau_leak_s = cfg.tau_leak_s * tau_scale
         self.vacuum_kpa = np.zeros(N_PADS)
+        self.idle = True  # no cup covered and every vacuum at ambient: updates change nothing
         self._gain_dt = -1.0
         self._gains = (0.0, 0.0)
 
@@ -87,8 +88,21 @@ class SuctionCups:
             self._gains = (1.0 - math.exp(-dt / self.tau_cover_s), 1.0 - math.exp(-dt / self.tau_leak_s))
         gain_cover, gain_leak = self._gains
         sealed = covered if enabled else np.zeros_like(covered)
+        any_sealed = bool(sealed.any())
+        if self.idle and not any_sealed:
+            return
         self.vacuum_kpa += (sealed * self.cfg.vacuum_supply_kpa - self.vacuum_kpa) * (
             gain_leak + sealed * (gain_cover - gain_leak))
+        if not any_sealed and float(self.vacuum_kpa.max()) < 1e-9:
+            self.vacuum_kpa[:] = 0.0
+            self.idle = True
+        else:
+            self.idle = False
+
+    def set_vacuum(self, vacuum_kpa: np.ndarray) -> None:
+        """Set the 8 cups' vacuum (kPa), e.g. when a branch is restored."""
+        self.vacuum_kpa[:] = vacuum_kpa
+        self.idle = not self.vacuum_kpa.any()
 
     def bits(self) -> np.ndarray:
         """P: 1 where the vacuum has passed the threshold, shape (8,), uint8."""
@@ -125,7 +139,9 @@ def pad_coverage(
     """
     fx, fy, fz = net_force_world
     nx, ny, nz = pad_normal_world
-    ox, oy, oz = (p - c for p, c in zip(centroid_world, pad_center_world, strict=True))
+    px, py, pz = centroid_world
+    cx, cy, cz = pad_center_world
+    ox, oy, oz = px - cx, py - cy, pz - cz
     mag2 = fx * fx + fy * fy + fz * fz
     fn = fx * nx + fy * ny + fz * nz
     on = ox * nx + oy * ny + oz * nz

@@ -9,11 +9,11 @@
     <default class="hand">
       <default class="link">
         <geom type="box" rgba="0.92 0.92 0.88 1" friction="0.1 0.005 0.0001" density="1100"
-              solref="0.004 1" priority="0"/>
+              solref="0.004 1" priority="0" group="2"/>
       </default>
       <default class="pad">
         <geom type="box" rgba="0.2 0.45 0.85 1" friction="0.1 0.005 0.0001" density="1100"
-              solref="0.006 1" solimp="0.9 0.97 0.002"/>
+              solref="0.006 1" solimp="0.9 0.97 0.002" group="2"/>
       </default>
       <default class="touch">
         <site type="box" rgba="1 0.3 0.2 0.25" group="4"/>
@@ -23,13 +23,14 @@
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.3 0.32 0.35" rgb2="0.4 0.42 0.45" width="256" height="256"/>
     <material name="table" texture="grid" texrepeat="8 8"/>
-    
+    <mesh name="object_mesh" vertex="0.03065 0.00000 0.00000 0.02961 0.00793 0.00000 0.02654 0.01533 0.00000 0.02167 0.02167 0.00000 0.01533 0.02654 0.00000 0.00793 0.02961 0.00000 0.00000 0.03065 0.00000 -0.00793 0.02961 0.00000 -0.01532 0.02654 0.00000 -0.02167 0.02167 0.00000 -0.02654 0.01533 0.00000 -0.02961 0.00793 0.00000 -0.03065 0.00000 0.00000 -0.02961 -0.00793 0.00000 -0.02654 -0.01532 0.00000 -0.02167 -0.02167 0.00000 -0.01533 -0.02654 0.00000 -0.00793 -0.02961 0.00000 -0.00000 -0.03065 0.00000 0.00793 -0.02961 0.00000 0.01532 -0.02654 0.00000 0.02167 -0.02167 0.00000 0.02654 -0.01533 0.00000 0.02961 -0.00793 0.00000 0.03065 0.00000 0.09600 0.02961 0.00793 0.09600 0.02654 0.01533 0.09600 0.02167 0.02167 0.09600 0.01533 0.02654 0.09600 0.00793 0.02961 0.09600 0.00000 0.03065 0.09600 -0.00793 0.02961 0.09600 -0.01532 0.02654 0.09600 -0.02167 0.02167 0.09600 -0.02654 0.01533 0.09600 -0.02961 0.00793 0.09600 -0.03065 0.00000 0.09600 -0.02961 -0.00793 0.09600 -0.02654 -0.01532 0.09600 -0.02167 -0.02167 0.09600 -0.01533 -0.02654 0.09600 -0.00793 -0.02961 0.09600 -0.00000 -0.03065 0.09600 0.00793 -0.02961 0.09600 0.01532 -0.02654 0.09600 0.02167 -0.02167 0.09600 0.02654 -0.01533 0.09600 0.02961 -0.00793 0.09600"/>
   </asset>
   <worldbody>
     <light pos="0.3 -0.4 1.0" dir="-0.3 0.4 -1" diffuse="0.8 0.8 0.8"/>
     <geom name="table" type="plane" size="0.6 0.6 0.01" material="table" friction="0.6 0.005 0.0001"/>
     <camera name="overview" pos="0.45 -0.45 0.38" xyaxes="0.707 0.707 0 -0.3 0.3 0.9"/>
     <body name="object" pos="0.0 0.0 0" euler="0 0 0.0">
+    <geom name="camera_proxy" type="mesh" mesh="object_mesh" contype="0" conaffinity="0" group="3" mass="0"/>
     <flexcomp name="cup" type="cylinder" count="7 7 5" spacing="0.01022 0.01022 0.02400"
               pos="0 0 0.04800" dim="2" dof="trilinear" radius="0.0008" mass="0.008000"
               rgba="0.95 0.95 0.9 1">
@@ -50,7 +51,7 @@
       <body name="motor_rotor" pos="0 0 0.03" gravcomp="1">
         <joint name="motor" axis="0 1 0" range="0 180" armature="0.002" damping="0.05"/>
         <geom name="rotor" type="cylinder" size="0.012 0.01" euler="90 0 0" contype="0" conaffinity="0"
-              mass="0.02" rgba="0.8 0.6 0.1 1"/>
+              mass="0.02" rgba="0.8 0.6 0.1 1" group="2"/>
       </body>
       <body name="left_proximal" pos="-0.0200 0 0" euler="0 25.0 0" gravcomp="1">
         <joint name="left_j1" axis="0 -1 0" stiffness="0.05" damping="0.01"

@@ -5,11 +5,11 @@
     <default class="hand">
       <default class="link">
         <geom type="box" rgba="0.92 0.92 0.88 1" friction="0.1 0.005 0.0001" density="1100"
-              solref="0.004 1" priority="0"/>
+              solref="0.004 1" priority="0" group="2"/>
       </default>
       <default class="pad">
         <geom type="box" rgba="0.2 0.45 0.85 1" friction="0.1 0.005 0.0001" density="1100"
-              solref="0.006 1" solimp="0.9 0.97 0.002"/>
+              solref="0.006 1" solimp="0.9 0.97 0.002" group="2"/>
       </default>
       <default class="touch">
         <site type="box" rgba="1 0.3 0.2 0.25" group="4"/>
@@ -30,7 +30,7 @@
       <body name="motor_rotor" pos="0 0 0.03" gravcomp="1">
         <joint name="motor" axis="0 1 0" range="0 180" armature="0.002" damping="0.05"/>
         <geom name="rotor" type="cylinder" size="0.012 0.01" euler="90 0 0" contype="0" conaffinity="0"
-              mass="0.02" rgba="0.8 0.6 0.1 1"/>
+              mass="0.02" rgba="0.8 0.6 0.1 1" group="2"/>
       </body>
       <body name="left_proximal" pos="-0.0200 0 0" euler="0 25.0 0" gravcomp="1">
         <joint name="left_j1" axis="0 -1 0" stiffness="0.05" damping="0.01"
