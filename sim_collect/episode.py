@@ -8,6 +8,7 @@ produces the same bytes.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass
 
@@ -115,7 +116,8 @@ def view_geometry(env: GraspEnv, rng: np.random.Generator) -> dict[str, float]:
 
     Returns the paper's descriptors (width, thickness, smoothness s, curvature c, relative
     position h) of the top-ranked candidate and the object's height from its bounding box, in SI
-    units; NaN everywhere when the view yields no candidate.
+    units. Values the view cannot give (no candidate, or a non-finite descriptor) are left out,
+    which the dataset stores as missing.
     """
     from graspprim.features.errors import FeaturesError
     from graspprim.features.selection import select_grasps
@@ -127,10 +129,11 @@ def view_geometry(env: GraspEnv, rng: np.random.Generator) -> dict[str, float]:
         result = None
     best = result.best if result is not None else None
     if best is None:
-        return dict.fromkeys(GEOMETRY_KEYS, float("nan"))
-    return {"width": best.width, "thickness": best.thickness, "smoothness": best.smoothness,
-            "curvature": best.curvature, "relative_position": best.relative_position,
-            "height": float(result.frame.extents[2])}
+        return {}
+    values = {"width": best.width, "thickness": best.thickness, "smoothness": best.smoothness,
+              "curvature": best.curvature, "relative_position": best.relative_position,
+              "height": float(result.frame.extents[2])}
+    return {k: float(v) for k, v in values.items() if k in GEOMETRY_KEYS and math.isfinite(v)}
 
 
 def run_episode(plan: EpisodePlan, spec: ObjectSpec, hand: HandConfig | None = None, fps: float = 100.0,
