@@ -24,12 +24,14 @@ def _register() -> None:
     """Attach the sub-commands each subpackage defines in its own ``cli`` module."""
     from graspprim.dataset import cli as dataset_cli
     from graspprim.features import cli as features_cli
+    from graspprim.models import cli as models_cli
     from graspprim.planners import cli as planners_cli
     from graspprim.sim_collect import cli as sim_cli
 
     app.command("grasp", help=sim_cli.grasp.__doc__)(sim_cli.grasp)
     app.command("collect", help=sim_cli.collect.__doc__)(sim_cli.collect)
     app.command("select", help=features_cli.select.__doc__)(features_cli.select)
+    app.command("train", help=models_cli.train.__doc__)(models_cli.train)
     app.command("demo", help=sim_cli.demo.__doc__)(sim_cli.demo)
     app.add_typer(dataset_cli.app, name="dataset", help="Inspect a collected dataset (info).")
     app.add_typer(planners_cli.app, name="plan", help="Run a geometric planner of papers 000-003 (--json).")

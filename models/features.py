@@ -1,0 +1,159 @@
+"""The classifiers' design matrix: paper-style data groups discretised as in Wu et al., plus a short history.
+
+Paper 004 (Sec. V) feeds the decision tree one data group {M, T, P, A}: the primitive M (here one-hot), the 8
+tactile switches T and the 8 suction switches P as bits, and the motor angle A in 36 bins of 5 degrees. Each row
+of :func:`design_matrix` is that current group followed by the ``history`` previous groups of the same episode
+(most recent first), each slot with a validity flag that is 0 where the episode had not yet reached that far
+back (the slot's features are then zero). Memoryless models read only the first :func:`n_current_features`
+columns (:class:`CurrentGroup`), so every model of the registry takes the same X.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from sklearn.base import BaseEstimator, TransformerMixin
+from sklearn.utils.validation import check_array, check_is_fitted
+
+from graspprim.models.errors import DatasetColumnsError
+
+__all__ = ["GROUP_FEATURES", "CurrentGroup", "design_matrix", "feature_names", "history_of", "n_current_features"]
+
+TACTILE = [f"T{i}" for i in range(8)]
+SUCTION = [f"P{i}" for i in range(8)]
+#: Inputs of one group, exactly as the paper discretises them: M one-hot, T/P 8-bit, A in 36 bins (0..35).
+GROUP_FEATURES = ["M_1", "M_2", "M_3", *TACTILE, *SUCTION, "A_bin"]
+N_ANGLE_BINS = 36
+_REQUIRED = ["episode_index", "group_index", "M", *TACTILE, *SUCTION, "A_bin", "stop"]
+
+
+def n_current_features() -> int:
+    """Number of columns of the current group at the front of X (``len(GROUP_FEATURES)``, 20)."""
+    return len(GROUP_FEATURES)
+
+
+def feature_names(history: int = 8) -> list[str]:
+    """Column names of :func:`design_matrix` output: ``GROUP_FEATURES``, then ``lag{j}_<feature>`` and
+    ``lag{j}_valid`` for j = 1..history (lag 1 is the previous group)."""
+    names = list(GROUP_FEATURES)
+    for j in range(1, history + 1):
+        names += [f"lag{j}_{f}" for f in GROUP_FEATURES] + [f"lag{j}_valid"]
+    return names
+
+
+def history_of(n_features: int) -> int:
+    """History length k of an X with ``n_features`` columns (inverse of ``len(feature_names(k))``).
+
+    Raises:
+        DatasetColumnsError: if ``n_features`` is not ``20 + 21 k`` for some k >= 0.
+    """
+    per_slot = n_current_features() + 1
+    k, rest = divmod(n_features - n_current_features(), per_slot)
+    if n_features < n_current_features() or rest:
+        raise DatasetColumnsError(f"X has {n_features} columns; expected {n_current_features()} + "
+                                  f"{per_slot} * history (see models.features.design_matrix)")
+    return k
+
+
+def _check_groups(groups: pd.DataFrame) -> None:
+    missing = [c for c in _REQUIRED if c not in groups.columns]
+    if missing:
+        raise DatasetColumnsError(f"groups table lacks column(s) {missing}; expected the output of "
+                                  "graspprim.dataset.groups.groups_view")
+    for name in _REQUIRED:
+        if not (pd.api.types.is_integer_dtype(groups[name]) or pd.api.types.is_float_dtype(groups[name])
+                or pd.api.types.is_bool_dtype(groups[name])):
+            raise DatasetColumnsError(f"column '{name}' has dtype {groups[name].dtype}; expected a numeric dtype")
+        if groups[name].isna().any():
+            raise DatasetColumnsError(f"column '{name}' has missing values")
+    bad_m = ~groups["M"].isin([1, 2, 3])
+    if bad_m.any():
+        raise DatasetColumnsError(f"column 'M' must be 1, 2 or 3 (the primitive); got {groups['M'][bad_m].iloc[0]!r}")
+    a_bin = groups["A_bin"].to_numpy()
+    if len(a_bin) and (a_bin.min() < 0 or a_bin.max() >= N_ANGLE_BINS):
+        raise DatasetColumnsError(f"column 'A_bin' must lie in 0..{N_ANGLE_BINS - 1}; got {a_bin.min()}..{a_bin.max()}")
+    if not groups["stop"].isin([0, 1]).all():
+        raise DatasetColumnsError("column 'stop' must be 0 or 1")
+
+
+def current_features(groups: pd.DataFrame) -> np.ndarray:
+    """The current-group block of X.
+
+    Args:
+        groups: Table with ``M, T0..T7, P0..P7, A_bin`` (switches are thresholded at 0.5).
+
+    Returns:
+        float32 array of shape (n, 20) in the order of :data:`GROUP_FEATURES`.
+    """
+    m = groups["M"].to_numpy(np.int64)
+    one_hot = (m[:, None] == np.arange(1, 4)[None, :]).astype(np.float32)
+    bits = (groups[TACTILE + SUCTION].to_numpy(np.float64) >= 0.5).astype(np.float32)
+    a_bin = groups["A_bin"].to_numpy(np.float32)[:, None]
+    return np.concatenate([one_hot, bits, a_bin], axis=1)
+
+
+def design_matrix(groups: pd.DataFrame, history: int = 8) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows of current group + history for every group of every episode.
+
+    Args:
+        groups: Paper-style groups (:func:`graspprim.dataset.groups.groups_view`), with at least
+            ``episode_index, group_index, M, T0..T7, P0..P7, A_bin, stop``.
+        history: Number k >= 0 of previous groups of the same episode appended to each row.
+
+    Returns:
+        ``(X, y, groups)``: X float32 of shape (n, 20 + 21 k) with columns :func:`feature_names`, y int64 (n,)
+        the ``stop`` label, and the int64 ``episode_index`` (n,) for grouped splits. Rows are sorted by episode,
+        then group.
+
+    Raises:
+        DatasetColumnsError: naming a missing column, a non-numeric dtype, missing values or values out of range.
+        ValueError: if ``history`` is negative.
+    """
+    if not isinstance(history, int | np.integer) or history < 0:
+        raise ValueError(f"history must be an int >= 0, got {history!r}")
+    _check_groups(groups)
+    df = groups.sort_values(["episode_index", "group_index"], kind="stable").reset_index(drop=True)
+    cur = current_features(df)
+    n, f = cur.shape
+    episode = df["episode_index"].to_numpy(np.int64)
+    blocks = [cur]
+    for j in range(1, history + 1):
+        lagged = np.zeros((n, f + 1), np.float32)
+        if n > j:
+            same = episode[j:] == episode[:-j]
+            lagged[j:, :f] = np.where(same[:, None], cur[:-j], 0.0)
+            lagged[j:, f] = same
+        blocks.append(lagged)
+    X = np.concatenate(blocks, axis=1)
+    return X, df["stop"].to_numpy(np.int64), episode
+
+
+class CurrentGroup(TransformerMixin, BaseEstimator):
+    """Keep only the current group's columns of a :func:`design_matrix` X (the memoryless models' input).
+
+    Args:
+        n_features: Number of leading columns kept (default :func:`n_current_features`).
+    """
+
+    def __init__(self, n_features: int = len(GROUP_FEATURES)) -> None:
+        self.n_features = n_features
+
+    def fit(self, X, y=None):  # noqa: ARG002 - sklearn signature
+        """Check X has at least ``n_features`` columns; returns self."""
+        X = check_array(X, dtype=np.float32)
+        if X.shape[1] < self.n_features:
+            raise DatasetColumnsError(f"X has {X.shape[1]} columns; CurrentGroup needs at least {self.n_features}")
+        self.n_features_in_ = X.shape[1]
+        return self
+
+    def transform(self, X) -> np.ndarray:
+        """Return ``X[:, :n_features]`` as float32, shape (n, n_features)."""
+        check_is_fitted(self, "n_features_in_")
+        X = check_array(X, dtype=np.float32)
+        if X.shape[1] != self.n_features_in_:
+            raise DatasetColumnsError(f"X has {X.shape[1]} columns; fitted with {self.n_features_in_}")
+        return X[:, : self.n_features]
+
+    def get_feature_names_out(self, input_features=None) -> np.ndarray:  # noqa: ARG002
+        """Names of the kept columns (:data:`GROUP_FEATURES` order)."""
+        return np.asarray(GROUP_FEATURES[: self.n_features], dtype=object)
