@@ -11,8 +11,8 @@ export PYTHONHASHSEED := 0
 
 # Debian packages the project needs: libusb for open3d, chromium for the HTML report test.
 system-deps:
-	@if [ "$$(id -u)" = "0" ] && ! dpkg -s libusb-1.0-0 >/dev/null 2>&1; then \
-		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libusb-1.0-0; fi
+	@if [ "$$(id -u)" = "0" ] && ! { dpkg -s libusb-1.0-0 && dpkg -s chromium; } >/dev/null 2>&1; then \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libusb-1.0-0 chromium; fi
 
 $(STAMP): pyproject.toml constraints.txt
 	@test -x $(PY) || python3 -m venv $(VENV)

@@ -1,9 +1,12 @@
 """The paper's "data groups": runs of consecutive frames whose discretised inputs do not change.
 
 Wu et al. log a group only when the sensed state changes, so within an episode consecutive frames with
-identical discretised ``{M, T0..T7, P0..P7, A_bin}`` are one group. A merged group keeps the label the paper
-would give it: ``stop`` is the maximum over its frames (stopping anywhere in the run is the same decision) and
-``outcome`` is that of its first frame (the moment the state was first seen).
+identical discretised ``{M, T0..T7, P0..P7, A_bin}`` are one group. A policy acts on a group when its state is
+first seen, so a group's labels are those of stopping at its first frame: ``outcome`` is the first frame's, and
+``stop`` (the paper's label, at most one per execution) marks the first group of the execution whose outcome is
+*hold*. Taking the frame-level stop as the maximum over the group instead would mark the group in which the
+first holding frame falls; that frame is usually mid-group, and stopping when such a group begins still drops
+the object in most executions.
 """
 
 from __future__ import annotations
@@ -13,6 +16,8 @@ import pandas as pd
 
 from graspprim.dataset.errors import DatasetFormatError
 from graspprim.dataset.schema import STATE_NAMES
+
+OUTCOME_HOLD = 1
 
 __all__ = ["GROUP_KEY_COLUMNS", "groups_view"]
 
@@ -68,9 +73,12 @@ def groups_view(frames: pd.DataFrame) -> pd.DataFrame:
     for j, name in enumerate(GROUP_KEY_COLUMNS):
         out[name] = keys[first, j]
     out["A_deg"] = df["A_deg"].to_numpy()[first]
-    stop = df["stop"].to_numpy(np.int64)
-    out["stop"] = np.maximum.reduceat(stop, first) if n_groups else np.zeros(0, np.int64)
-    out["outcome"] = df["outcome"].to_numpy(np.int64)[first]
+    outcome = df["outcome"].to_numpy(np.int64)[first]
+    out["outcome"] = outcome
+    holds = pd.Series(outcome == OUTCOME_HOLD)
+    # The first hold of each episode: a hold whose episode has had no hold before it.
+    earlier = holds.groupby(out["episode_index"].to_numpy()).cumsum() - holds
+    out["stop"] = (holds & (earlier == 0)).to_numpy().astype(np.int64)
     for name in _CARRIED:
         if name in df.columns:
             out[name] = df[name].to_numpy()[first]

@@ -29,19 +29,21 @@ def _frames(rows: list[tuple]) -> pd.DataFrame:
 def test_consecutive_identical_frames_merge_keeping_labels():
     frames = _frames([
         (0, 2, 0, 0, 0, 0), (0, 2, 0, 0, 0, 0),          # group 0: 2 frames
-        (0, 2, 1, 0, 0, 0), (0, 2, 1, 0, 1, 1), (0, 2, 1, 0, 0, 1),  # group 1: stop max = 1, outcome first = 0
-        (0, 2, 1, 1, 0, 2),                              # group 2: angle bin changes
-        (0, 2, 0, 0, 0, 0),                              # group 3: same key as group 0 but not consecutive
+        (0, 2, 1, 0, 0, 0), (0, 2, 1, 0, 1, 1), (0, 2, 1, 0, 0, 1),  # group 1: first hold mid-group, outcome 0
+        (0, 2, 1, 1, 0, 1), (0, 2, 1, 1, 0, 2),          # group 2: angle bin changes; starts holding -> stop
+        (0, 2, 0, 0, 0, 1),                              # group 3: same key as group 0, not consecutive; a later hold
         (1, 2, 0, 0, 0, 0),                              # group 4: new episode, same key
+        (1, 2, 1, 0, 0, 1),                              # group 5: that episode's first hold
     ])
     groups = groups_view(frames)
-    assert len(groups) == 5
-    assert list(groups["n_frames"]) == [2, 3, 1, 1, 1]
-    assert list(groups["stop"]) == [0, 1, 0, 0, 0]
-    assert list(groups["outcome"]) == [0, 0, 2, 0, 0]
-    assert list(groups["group_index"]) == [0, 1, 2, 3, 0]
-    assert list(groups["frame_start"]) == [0, 2, 5, 6, 0]
-    assert groups["M"].dtype == np.int64 and list(groups["object"]) == ["obj0"] * 4 + ["obj1"]
+    assert len(groups) == 6
+    assert list(groups["n_frames"]) == [2, 3, 2, 1, 1, 1]
+    assert list(groups["outcome"]) == [0, 0, 1, 1, 0, 1]
+    # Stopping when group 1 begins drops the object; the first group that starts holding is the stop.
+    assert list(groups["stop"]) == [0, 0, 1, 0, 0, 1]
+    assert list(groups["group_index"]) == [0, 1, 2, 3, 0, 1]
+    assert list(groups["frame_start"]) == [0, 2, 5, 7, 0, 1]
+    assert groups["M"].dtype == np.int64 and list(groups["object"]) == ["obj0"] * 4 + ["obj1"] * 2
 
 
 def test_groups_follow_time_order_not_row_order():
