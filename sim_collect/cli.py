@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import typer
@@ -90,7 +91,7 @@ def demo(
                       f"{res.slip_m * 1000:.1f}", f"{res.max_squeeze_n:.2f}", f"{res.max_deform_rate:.3f}")
         images.append(render_rgb(env.model, env.data, lookat=(0, 0, 0.15)))
         titles.append(f"{name} ({primitive}): {res.name} at A={angle:.0f} deg")
-    console = Console()
+    console = Console(width=None if sys.stdout.isatty() else 150)  # pipes and CI logs get the whole table
     console.print(table)
     console.print("outcomes by bin: d = drop/slip, h = hold, c = crush (one letter per 5 deg bin from 0 deg)")
     png = save_montage(images, titles, out / "demo_grasps.png")
