@@ -1,9 +1,10 @@
 """The model card written beside every artifact: what was trained, on which data, how well, with what.
 
-A card is a JSON object (``model_card.json``) with ``format`` :data:`CARD_FORMAT`, the ``task`` (``stop`` or
-``primitive``), the model name, its input ``features`` and ``history``, the training ``dataset`` (path and a
-sha256 ``fingerprint`` over its ``data/`` and ``meta/`` Parquet files), the ``training`` size, positives and time,
-a grouped 5-fold ``cv`` summary (or ``null``), package ``versions`` and ``created_at`` (UTC, ISO 8601).
+A card is a JSON object (``model_card.json``) with ``format`` :data:`CARD_FORMAT`, the ``task`` (``stop``,
+``primitive``, or ``hold`` for a hold-ability model, whose card also carries its ``decision_threshold``), the
+model name, its input ``features`` and ``history``, the training ``dataset`` (path and a sha256 ``fingerprint``
+over its ``data/`` and ``meta/`` Parquet files), the ``training`` size, positives and time, a grouped 5-fold
+``cv`` summary (or ``null``), package ``versions`` and ``created_at`` (UTC, ISO 8601).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import pandas as pd
 __all__ = ["CARD_FORMAT", "TASKS", "build_card", "dataset_fingerprint", "grouped_cv_summary", "package_versions"]
 
 CARD_FORMAT = "graspprim-model-card/1"
-TASKS = ("stop", "primitive")
+TASKS = ("stop", "primitive", "hold")
 _PACKAGES = ("graspprim", "scikit-learn", "torch", "skops", "numpy")
 
 

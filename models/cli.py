@@ -5,12 +5,16 @@ Examples::
     graspprim train /work/datasets/default_510 --model dt --out artifacts/dt
     graspprim train /work/datasets/default_510 --model temporal --out artifacts/temporal --seed 1
     graspprim train /tmp/mix_all --model primitive --out artifacts/primitive
+    graspprim train /work/datasets/default_510 --model hgb --target hold --out artifacts/hgb_hold
 
 Stop models (``dt, rf, hgb, logreg, temporal``) train on every paper-style group (label ``stop``) with the
-design matrix of :mod:`graspprim.models.features`; ``primitive`` trains the primitive-choice tree of
-:mod:`graspprim.models.primitive` on a ``--primitive-mix all`` dataset with geometry. The folder gets
-``model.skops`` and ``model_card.json`` (:mod:`graspprim.models.card`), including a cheap grouped CV summary
-unless ``--cv-folds 0``.
+design matrix of :mod:`graspprim.models.features`. With ``--target hold`` they train on hold-ability
+(``outcome == 1``) instead, the card's task is ``hold``, and its ``decision_threshold`` is the tau chosen by
+inner episode-grouped CV on the whole training set (:func:`graspprim.models.hold_policy.tune_tau`): a service
+stops at the first group with ``predict_proba(X)[:, 1] >= decision_threshold``. ``primitive`` trains the
+primitive-choice tree of :mod:`graspprim.models.primitive` on a ``--primitive-mix all`` dataset with geometry.
+The folder gets ``model.skops`` and ``model_card.json`` (:mod:`graspprim.models.card`), including a cheap
+grouped CV summary unless ``--cv-folds 0``.
 """
 
 from __future__ import annotations
@@ -21,9 +25,10 @@ from typing import Any
 
 import typer
 
-__all__ = ["TRAINABLE", "train", "train_model"]
+__all__ = ["TARGETS", "TRAINABLE", "train", "train_model"]
 
 TRAINABLE = ("dt", "rf", "hgb", "logreg", "temporal", "primitive")
+TARGETS = ("stop", "hold")
 
 
 def _train_stop(dataset: Path, model: str, seed: int, history: int, cv_folds: int) -> tuple[Any, dict[str, Any]]:
@@ -46,6 +51,59 @@ def _train_stop(dataset: Path, model: str, seed: int, history: int, cv_folds: in
     names = feature_names(history)
     extra = {"model_inputs": names[:20] if model in MEMORYLESS else names, "label": "stop"}
     card = build_card(task="stop", model=model, estimator=estimator, features=names, history=history,
+                      dataset=dataset, n_rows=len(y), n_positives=n_pos, fit_seconds=fit_s, seed=seed, cv=cv,
+                      extra=extra)
+    return estimator, card
+
+
+def _train_hold(dataset: Path, model: str, seed: int, history: int, cv_folds: int,
+                inner_folds: int = 2) -> tuple[Any, dict[str, Any]]:
+    import numpy as np
+
+    from graspprim.dataset.groups import groups_view
+    from graspprim.dataset.reader import load_frames
+    from graspprim.models.card import build_card, grouped_cv_summary
+    from graspprim.models.cv import episode_folds
+    from graspprim.models.errors import DatasetColumnsError, ModelsError
+    from graspprim.models.features import feature_names
+    from graspprim.models.hold_policy import POLICY, TAU_GRID, cross_val_hold, hold_policy_scores, hold_target, tune_tau
+    from graspprim.models.registry import MEMORYLESS, make_estimator
+
+    groups = groups_view(load_frames(dataset))
+    groups = groups.sort_values(["episode_index", "group_index"], kind="stable").reset_index(drop=True)
+    X, _, episodes = _design(groups, history)
+    y = hold_target(groups)
+    n_pos = int(y.sum())
+    if n_pos == 0 or n_pos == len(y):
+        raise DatasetColumnsError(f"column 'outcome' is {'never' if n_pos == 0 else 'always'} 1 (hold) in the groups "
+                                  f"of {dataset}; a hold-ability classifier needs both")
+
+    def make() -> Any:
+        return make_estimator(model, seed)
+
+    start = time.perf_counter()
+    estimator = make().fit(X, y)
+    fit_s = time.perf_counter() - start
+    tau = tune_tau(make, X, groups, np.arange(len(y)), seed, inner_folds, TAU_GRID)
+    cv = grouped_cv_summary(make, X, y, episodes, cv_folds, seed) if cv_folds else None
+    if cv is not None:
+        try:
+            folds = episode_folds(groups.assign(stop=y), cv_folds, seed)
+        except ModelsError:
+            folds = None
+        if folds is not None:
+            scores = hold_policy_scores(cross_val_hold(model, make, X, groups, folds, "grouped_kfold", seed,
+                                                       inner_folds, TAU_GRID), groups)
+            cv["hold_policy"] = {"outcome_rates": scores["outcome_rates"]["overall"], "tau": scores["tau"],
+                                 "tau_per_fold": scores["tau_per_fold"], "roc_auc": scores["roc_auc"]}
+    names = feature_names(history)
+    extra = {"model_inputs": names[:20] if model in MEMORYLESS else names,
+             "label": "hold-ability: outcome == 1 (stopping at this group holds)",
+             "decision_threshold": tau, "decision_rule": POLICY,
+             "threshold_tuning": {"grid": list(TAU_GRID), "inner_folds": inner_folds, "seed": seed,
+                                  "objective": "stop-at-first-positive hold rate on inner episode-grouped folds "
+                                               "of the whole training set"}}
+    card = build_card(task="hold", model=model, estimator=estimator, features=names, history=history,
                       dataset=dataset, n_rows=len(y), n_positives=n_pos, fit_seconds=fit_s, seed=seed, cv=cv,
                       extra=extra)
     return estimator, card
@@ -83,11 +141,14 @@ def _train_primitive(dataset: Path, seed: int, cv_folds: int) -> tuple[Any, dict
 
 
 def train_model(dataset: Path, model: str, out: Path, seed: int = 0, history: int = 8,
-                cv_folds: int = 5) -> dict[str, Any]:
+                cv_folds: int = 5, target: str = "stop") -> dict[str, Any]:
     """Fit ``model`` on ``dataset`` and write the artifact folder ``out``; returns the model card.
 
+    ``target`` is ``stop`` (the paper's label) or ``hold`` (hold-ability, ``outcome == 1``, with a tuned
+    ``decision_threshold`` in the card); the primitive chooser only has ``stop``.
+
     Raises:
-        ModelsError: unknown model name (listing :data:`TRAINABLE`).
+        ModelsError: unknown model name (listing :data:`TRAINABLE`) or target (listing :data:`TARGETS`).
         DatasetColumnsError: the dataset cannot train this model (no positives, no geometry...).
         DatasetFormatError: the dataset files break the schema.
     """
@@ -98,8 +159,14 @@ def train_model(dataset: Path, model: str, out: Path, seed: int = 0, history: in
         raise ModelsError(f"unknown model {model!r}; expected one of {list(TRAINABLE)}")
     if history < 0:
         raise ModelsError(f"history must be >= 0, got {history}")
+    if target not in TARGETS:
+        raise ModelsError(f"unknown target {target!r}; expected one of {list(TARGETS)}")
+    if model == "primitive" and target != "stop":
+        raise ModelsError("the primitive chooser has no hold target; use --target stop (the default)")
     if model == "primitive":
         estimator, card = _train_primitive(Path(dataset), seed, cv_folds)
+    elif target == "hold":
+        estimator, card = _train_hold(Path(dataset), model, seed, history, cv_folds)
     else:
         estimator, card = _train_stop(Path(dataset), model, seed, history, cv_folds)
     save_artifact(estimator, card, Path(out))
@@ -113,11 +180,18 @@ def train(
     seed: int = typer.Option(0, "--seed", help="Seed of the model and of the CV folds."),
     history: int = typer.Option(8, "--history", help="Previous groups appended to each row (stop models)."),
     cv_folds: int = typer.Option(5, "--cv-folds", help="Folds of the grouped CV summary in the card (0: none)."),
+    target: str = typer.Option("stop", "--target", help="stop (the paper's label) | hold (hold-ability, "
+                               "outcome == 1, with a tuned decision_threshold)."),
 ) -> None:
     """Train a stop classifier (or the primitive chooser) on a dataset and write a model artifact folder."""
-    card = train_model(dataset, model, out, seed=seed, history=history, cv_folds=cv_folds)
+    card = train_model(dataset, model, out, seed=seed, history=history, cv_folds=cv_folds, target=target)
     cv = card.get("cv") or {}
-    if card["task"] == "stop":
+    if card["task"] == "hold":
+        hp = cv.get("hold_policy")
+        summary = f"decision_threshold {card['decision_threshold']:.2f}; " + (
+            f"{cv['n_splits']}-fold grouped hold-ability policy: hold {hp['outcome_rates']['hold']:.3f}, drop "
+            f"{hp['outcome_rates']['drop']:.3f}, crush {hp['outcome_rates']['crush']:.3f}" if hp else "no CV summary")
+    elif card["task"] == "stop":
         summary = (f"recall {cv['recall']:.3f}, specificity {cv['specificity']:.3f} ({cv['n_splits']}-fold grouped)"
                    if cv else "no CV summary")
     else:

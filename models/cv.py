@@ -24,8 +24,9 @@ import numpy as np
 import pandas as pd
 from sklearn.model_selection import GroupKFold, StratifiedGroupKFold
 
-__all__ = ["REQUIRED_COLUMNS", "SPLIT_NAMES", "Fold", "OutOfFold", "check_groups", "cross_val_predict",
-           "episode_folds", "hold_rate_threshold", "object_folds", "split_folds"]
+__all__ = ["REQUIRED_COLUMNS", "SPLIT_NAMES", "Fold", "OutOfFold", "best_hold_threshold", "check_groups",
+           "cross_val_predict", "episode_folds", "hold_rate_threshold", "inner_scores", "object_folds",
+           "split_folds"]
 
 SPLIT_NAMES = ("grouped_kfold", "leave_objects_out")
 REQUIRED_COLUMNS = {"episode_index": "integer", "group_index": "integer", "stop": "integer",
@@ -244,13 +245,68 @@ def _hold_rates(score: np.ndarray, outcome: np.ndarray, episode: np.ndarray, thr
     return rates
 
 
+def inner_scores(make: Callable[[], Any], X: Any, y: np.ndarray, groups: pd.DataFrame, train: np.ndarray,
+                 seed: int = 0, inner_folds: int = 2) -> np.ndarray | None:
+    """Inner out-of-fold probabilities of class 1 for the rows of one training set (no other row is read).
+
+    The training rows are split again by episode (``inner_folds`` :class:`StratifiedGroupKFold` folds on
+    ``y``); a fresh estimator per inner fold scores the inner held-out rows.
+
+    Args:
+        make: Estimator factory with ``predict_proba``.
+        X: Design matrix of all groups, shape (n, d).
+        y: Binary target of all groups, shape (n,) (``stop``, or hold-ability for
+            :mod:`graspprim.models.hold_policy`).
+        groups: The checked groups table (``episode_index``), row-aligned with ``X``.
+        train: Indices of the training rows.
+        seed: Seed of the inner folds.
+        inner_folds: Number of inner folds.
+
+    Returns:
+        Scores aligned with ``np.sort(train)``, or ``None`` when fewer than two inner folds are possible
+        (too few episodes or positives).
+    """
+    train = np.sort(np.asarray(train))
+    episode = groups["episode_index"].to_numpy()[train]
+    y_train = np.asarray(y)[train]
+    n_inner = min(inner_folds, len(np.unique(episode)), int(y_train.sum()))
+    if n_inner < 2:
+        return None
+    inner = StratifiedGroupKFold(n_splits=n_inner, shuffle=True, random_state=seed)
+    score = np.zeros(len(train))
+    for fit_rows, held in inner.split(np.zeros(len(train)), y_train, episode):
+        est = make().fit(_rows(X, train[fit_rows]), y_train[fit_rows])
+        proba = np.asarray(est.predict_proba(_rows(X, train[held])))
+        score[held] = proba[:, list(est.classes_).index(1)] if 1 in est.classes_ else 0.0
+    return score
+
+
+def best_hold_threshold(score: np.ndarray, outcome: np.ndarray, episode: np.ndarray,
+                        candidates: np.ndarray) -> float:
+    """The candidate threshold with the highest stop-at-first-positive hold rate; ties go to the lowest.
+
+    Args:
+        score: Score per row, rows in episode/group order, shape (n,).
+        outcome: ``outcome`` per row, shape (n,).
+        episode: ``episode_index`` per row, shape (n,).
+        candidates: Thresholds to try, ascending.
+
+    Returns:
+        The winning threshold.
+    """
+    candidates = np.asarray(candidates, dtype=np.float64)
+    rates = _hold_rates(np.asarray(score, dtype=np.float64), np.asarray(outcome), np.asarray(episode), candidates)
+    return float(candidates[int(np.argmax(rates))])
+
+
 def hold_rate_threshold(make: Callable[[], Any], X: Any, y: np.ndarray, groups: pd.DataFrame, train: np.ndarray,
                         seed: int = 0, inner_folds: int = 2, n_candidates: int = 64) -> float:
     """The threshold that maximises the stop-at-first-positive hold rate, chosen inside one training set.
 
     The training rows are split again by episode (``inner_folds`` stratified group folds); fresh estimators
-    give inner out-of-fold scores, and the threshold (among score quantiles, plus one above every score, i.e.
-    "never stop") with the highest inner hold rate wins; ties go to the lowest threshold. No test row is read.
+    give inner out-of-fold scores (:func:`inner_scores`), and the threshold (among score quantiles, plus one
+    above every score, i.e. "never stop") with the highest inner hold rate wins (:func:`best_hold_threshold`);
+    ties go to the lowest threshold. No test row is read.
 
     Args:
         make: Estimator factory with ``predict_proba``.
@@ -266,18 +322,10 @@ def hold_rate_threshold(make: Callable[[], Any], X: Any, y: np.ndarray, groups: 
         The threshold in [0, 1] (a value above 1 means the policy never stops).
     """
     train = np.sort(np.asarray(train))
-    episode = groups["episode_index"].to_numpy()[train]
-    y_train = np.asarray(y)[train]
-    n_inner = min(inner_folds, len(np.unique(episode)), int(y_train.sum()))
-    if n_inner < 2:
+    score = inner_scores(make, X, y, groups, train, seed, inner_folds)
+    if score is None:
         return 0.5
-    inner = StratifiedGroupKFold(n_splits=n_inner, shuffle=True, random_state=seed)
-    score = np.zeros(len(train))
-    for fit_rows, held in inner.split(np.zeros(len(train)), y_train, episode):
-        est = make().fit(_rows(X, train[fit_rows]), y_train[fit_rows])
-        proba = np.asarray(est.predict_proba(_rows(X, train[held])))
-        score[held] = proba[:, list(est.classes_).index(1)] if 1 in est.classes_ else 0.0
+    episode = groups["episode_index"].to_numpy()[train]
     levels = 1.0 - np.geomspace(0.5, 0.5 / len(score), n_candidates)  # dense near the top, where positives sit
     candidates = np.unique(np.r_[np.quantile(score, levels), 0.5, 1.0 + 1e-9])
-    rates = _hold_rates(score, groups["outcome"].to_numpy()[train], episode, candidates)
-    return float(candidates[int(np.argmax(rates))])
+    return best_hold_threshold(score, groups["outcome"].to_numpy()[train], episode, candidates)

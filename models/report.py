@@ -4,6 +4,11 @@
 :mod:`graspprim.models.metrics`; :func:`write_report` writes ``metrics.json``, the PNGs
 (:mod:`graspprim.models.report_plots`) and one self-contained HTML page (:mod:`graspprim.models.report_html`).
 The paper's Table III is a reference row throughout.
+
+Beside the paper-label (``stop``) metrics, which are unchanged, every model also gets a *hold-ability policy*
+row per split (:mod:`graspprim.models.hold_policy`): the same estimator trained on ``outcome == 1``, stopping
+at the first group with P(hold) >= tau, tau tuned inside each training set; stored as
+``metrics["models"][model][split]["hold_policy"]``.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from graspprim.models.cv import (
     hold_rate_threshold,
     split_folds,
 )
+from graspprim.models.hold_policy import TAU_GRID, cross_val_hold, hold_policy_scores
 from graspprim.models.metrics import (
     PAPER_TABLE_III,
     ConfusionTable,
@@ -56,7 +62,9 @@ class ReportConfig:
         learning_folds: Folds of the grouped split the learning curve averages over (the first ones).
         tune_models: Models that also get a decision threshold tuned for the stop-at-first-positive hold rate,
             inside each training set (:func:`~graspprim.models.cv.hold_rate_threshold`).
-        inner_folds: Inner folds of that tuning.
+        inner_folds: Inner folds of that tuning (and of the hold-ability policy's tau).
+        hold_policy: Also run every model on the hold-ability target (:mod:`graspprim.models.hold_policy`).
+        tau_grid: Candidate tau of the hold-ability policy.
     """
 
     models: tuple[str, ...] = ("dt", "rf", "hgb", "logreg", "temporal")
@@ -69,6 +77,8 @@ class ReportConfig:
     learning_folds: int = 3
     tune_models: tuple[str, ...] = ("dt", "rf", "hgb", "logreg")
     inner_folds: int = 2
+    hold_policy: bool = True
+    tau_grid: tuple[float, ...] = TAU_GRID
 
     def __post_init__(self) -> None:
         if not self.models:
@@ -91,6 +101,7 @@ class ReportResult:
         learning: Learning-curve rows (model, fraction, n_train_episodes, metrics...).
         tree: The decision tree fitted on all groups (for drawing), or ``None`` without ``dt``.
         feature_names: Names of the tree's input columns.
+        hold_oof: Out-of-fold P(hold) of the hold-ability policy keyed ``(model, split)`` (empty without it).
     """
 
     config: ReportConfig
@@ -100,6 +111,7 @@ class ReportResult:
     learning: pd.DataFrame
     tree: Any = None
     feature_names: list[str] = field(default_factory=list)
+    hold_oof: dict[tuple[str, str], OutOfFold] = field(default_factory=dict)
 
 
 def paper_reference() -> dict[str, Any]:
@@ -114,9 +126,10 @@ def paper_reference() -> dict[str, Any]:
 
 
 def planned_steps(config: ReportConfig, groups: pd.DataFrame) -> int:
-    """Number of ``progress`` calls :func:`build_report` makes (folds of both splits + learning-curve fits)."""
+    """Number of ``progress`` calls :func:`build_report` makes (folds of both splits, twice with the hold-ability
+    policy, + learning-curve fits)."""
     n_objects = int(groups["object"].nunique()) if "object" in groups else 0
-    per_model = config.folds + min(config.object_folds, max(n_objects, 2))
+    per_model = (config.folds + min(config.object_folds, max(n_objects, 2))) * (2 if config.hold_policy else 1)
     learners = [m for m in config.models if m != "temporal"]
     return len(config.models) * per_model + len(learners) * len(config.learning_fractions) * config.learning_folds
 
@@ -197,7 +210,8 @@ def build_report(groups: pd.DataFrame, config: ReportConfig | None = None,
     Returns:
         The result; ``metrics`` holds ``{"dataset": {...}, "config": {...}, "paper_table_iii": {...},
         "oracle": {...}, "models": {model: {split: {recall, specificity, precision, npv, f1,
-        balanced_accuracy, roc_auc, confusion, outcome_rates, ...}}}}``.
+        balanced_accuracy, roc_auc, confusion, outcome_rates, ..., hold_policy: {outcome_rates, tau,
+        tau_per_fold, roc_auc, ...}}}}}`` (``hold_policy`` with ``config.hold_policy``).
 
     Raises:
         DatasetColumnsError: a needed column is missing, mistyped, or there are no positives.
@@ -217,6 +231,7 @@ def build_report(groups: pd.DataFrame, config: ReportConfig | None = None,
                                 config.seed) for split in SPLIT_NAMES}
     oof: dict[tuple[str, str], OutOfFold] = {}
     models: dict[str, dict[str, Any]] = {}
+    hold_oofs: dict[tuple[str, str], OutOfFold] = {}
     for name in config.models:
         for split in SPLIT_NAMES:
             tick = (lambda n=name, s=split: progress(f"{n} {s}")) if progress else None
@@ -227,6 +242,13 @@ def build_report(groups: pd.DataFrame, config: ReportConfig | None = None,
             oof[name, split] = cross_val_predict(name, factories[name], X, y, folds[split], split, on_fold=tick,
                                                  tune=tune)
             models.setdefault(name, {})[split] = _scores(oof[name, split], groups)
+            if config.hold_policy:
+                hold_oof = cross_val_hold(name, factories[name], X, groups, folds[split], split, config.seed,
+                                          config.inner_folds, config.tau_grid,
+                                          on_fold=(lambda n=name, s=split: progress(f"{n} {s} hold"))
+                                          if progress else None)
+                hold_oofs[name, split] = hold_oof
+                models[name][split]["hold_policy"] = hold_policy_scores(hold_oof, groups, config.tau_grid)
     learn_names = [m for m in (learning_models if learning_models is not None else config.models)
                    if m != "temporal" and m in factories]
     learning = _learning_curve(groups, X, y, config, {m: factories[m] for m in learn_names}, progress)
@@ -245,13 +267,14 @@ def build_report(groups: pd.DataFrame, config: ReportConfig | None = None,
         "config": {"models": list(config.models), "seed": config.seed, "folds": config.folds,
                    "object_folds": len(folds["leave_objects_out"]), "history": config.history,
                    "temporal_epochs": config.temporal_epochs, "tune_models": list(config.tune_models),
-                   "inner_folds": config.inner_folds},
+                   "inner_folds": config.inner_folds, "hold_policy": config.hold_policy,
+                   "tau_grid": list(config.tau_grid)},
         "paper_table_iii": paper_reference(),
         "oracle": oracle,
         "models": models,
     }
     return ReportResult(config=config, groups=groups, oof=oof, metrics=metrics, learning=learning, tree=tree,
-                        feature_names=list(names))
+                        feature_names=list(names), hold_oof=hold_oofs)
 
 
 def _json_ready(value: Any) -> Any:

@@ -70,3 +70,8 @@ def report(
             hold = m["outcome_rates"]["overall"]["hold"]
             console.print(f"  {name:<8} {split:<17} recall {m['recall']:.3f} spec {m['specificity']:.3f} "
                           f"bal.acc {m['balanced_accuracy']:.3f} hold {hold:.3f}", soft_wrap=True)
+            if "hold_policy" in m:
+                h = m["hold_policy"]
+                o = h["outcome_rates"]["overall"]
+                console.print(f"  {name:<8} {split:<17} hold-ability policy: tau {h['tau']:.3f} AUC {h['roc_auc']:.3f} "
+                              f"hold {o['hold']:.3f} drop {o['drop']:.3f} crush {o['crush']:.3f}", soft_wrap=True)

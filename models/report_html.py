@@ -28,6 +28,7 @@ th, td { border: 1px solid #bbb; padding: 0.25em 0.6em; text-align: right; }
 th { background: #eee; } td.name, th.name { text-align: left; }
 table.categories td { white-space: nowrap; }
 tr.paper td { background: #f4f0ff; font-style: italic; }
+tr.reference td { background: #f2f2f2; font-style: italic; }
 .ok { color: #1b7f2a; font-weight: bold; } .miss { color: #b3261e; font-weight: bold; }
 img { max-width: 100%; border: 1px solid #ddd; margin: 0.4em 0; }
 .confusions { display: flex; flex-wrap: wrap; gap: 1.2em; } .note { background: #fffbe6; padding: 0.6em 1em; }
@@ -94,8 +95,44 @@ def _tuned_table(result: ReportResult, split: str) -> str:
             f"id='tuned-{split}'>{head}{''.join(rows)}</table>")
 
 
-def _category_table(result: ReportResult, split: str) -> str:
-    panels = [(n, result.metrics["models"][n][split]["outcome_rates"]) for n in result.config.models]
+def _hold_names(result: ReportResult, split: str) -> list[str]:
+    return [n for n in result.config.models if "hold_policy" in result.metrics["models"][n][split]]
+
+
+def _hold_table(result: ReportResult, split: str) -> str:
+    """Hold-ability policy per model (tau mean over folds, ROC-AUC of P(hold)) beside the oracle and never-stop."""
+    names = _hold_names(result, split)
+    if not names:
+        return ""
+    outs = ("hold", "drop", "crush", "no_stop")
+    head = ("<tr><th class='name'>policy</th><th>&tau; mean (min&ndash;max over folds)</th><th>ROC-AUC of "
+            "P(hold) %</th>" + "".join(f"<th>{c.replace('_', ' ')} %</th>" for c in outs) + "</tr>")
+    rows = []
+    for name in names:
+        h = result.metrics["models"][name][split]["hold_policy"]
+        o = h["outcome_rates"]["overall"]
+        taus = h["tau_per_fold"]
+        rows.append(f"<tr><td class='name'>{html.escape(name)}, hold-ability policy</td>"
+                    f"<td>{h['tau']:.3f} ({min(taus):.2f}&ndash;{max(taus):.2f})</td><td>{_pct(h['roc_auc'])}</td>"
+                    + "".join(f"<td>{_pct(o[c])}</td>" for c in outs) + "</tr>")
+    for label, rates in (("oracle: stop at first hold", result.metrics["oracle"]["first_hold"]),
+                         ("baseline: never stop (close fully)", result.metrics["oracle"]["close_fully"])):
+        o = rates["overall"]
+        rows.append(f"<tr class='reference'><td class='name'>{label}</td><td>&ndash;</td><td>&ndash;</td>"
+                    + "".join(f"<td>{_pct(o[c])}</td>" for c in outs) + "</tr>")
+    return (f"<h3>Hold-ability policy: stop at the first group with P(hold) &ge; &tau;</h3><table "
+            f"class='hold-policy' id='hold-policy-{split}'>{head}{''.join(rows)}</table>"
+            f"<h4>Hold-ability policy per category</h4>"
+            + _category_table(result, split, [(f"{n} hold policy", result.metrics["models"][n][split]["hold_policy"]
+                                               ["outcome_rates"]) for n in names], "hold-policy-categories"))
+
+
+def _category_table(result: ReportResult, split: str, panels: list[tuple[str, Any]] | None = None,
+                    css: str = "categories") -> str:
+    if panels is None:
+        panels = [(n, result.metrics["models"][n][split]["outcome_rates"]) for n in result.config.models]
+    else:
+        panels = list(panels)
     panels.append(("oracle (first hold)", result.metrics["oracle"]["first_hold"]))
     panels.append(("never stop", result.metrics["oracle"]["close_fully"]))
     cats = sorted(panels[0][1]["by_category"])
@@ -107,7 +144,7 @@ def _category_table(result: ReportResult, split: str) -> str:
         cells = "".join("<td>" + " / ".join(_pct(r["by_category"][cat][k]) for k in ("hold", "drop", "crush"))
                         + "</td>" for _, r in panels)
         rows.append(f"<tr><td class='name'>{html.escape(cat)}</td><td>{n_ep}</td>{cells}</tr>")
-    return f"<table class='categories'>{head}{''.join(rows)}</table>"
+    return f"<table class='categories {css}'>{head}{''.join(rows)}</table>"
 
 
 def targets_check(metrics: dict[str, Any]) -> list[tuple[str, bool | None, str]]:
@@ -128,6 +165,8 @@ def targets_check(metrics: dict[str, Any]) -> list[tuple[str, bool | None, str]]
     hold = {n: models[n]["grouped_kfold"]["outcome_rates"]["overall"]["hold"] for n in models}
     hold.update({f"{n}, tuned threshold": models[n]["grouped_kfold"]["tuned"]["outcome_rates"]["overall"]["hold"]
                  for n in models if "tuned" in models[n]["grouped_kfold"]})
+    hold.update({f"{n}, hold-ability policy": models[n]["grouped_kfold"]["hold_policy"]["outcome_rates"]["overall"]
+                 ["hold"] for n in models if "hold_policy" in models[n]["grouped_kfold"]})
     top = max(hold, key=hold.get)
     out.append((f"best stop-at-first-positive hold rate >= 95 % ({top})", hold[top] >= TARGETS["best_hold"],
                 f"{_pct(hold[top])} %"))
@@ -168,17 +207,26 @@ def render_html(result: ReportResult, pngs: dict[str, Path]) -> str:
                  "decision is each model's own <code>predict</code>; the tuned rows instead use a threshold on "
                  "<code>predict_proba</code> chosen, per outer fold, from inner episode folds of that fold's "
                  "training set only, to maximise the hold rate.</p>")
+    if any(_hold_names(result, split) for split in SPLIT_NAMES):
+        parts.append("<p id='hold-policy-note'>Hold-ability policy: the same estimators trained on "
+                     "<code>outcome == 1</code> (&ldquo;would stopping at this group hold?&rdquo;, true for a run of "
+                     "groups per execution) instead of the paper's <code>stop</code> label (one group per execution "
+                     "against ~50 near-identical negatives). The hand stops at the first group whose out-of-fold "
+                     "P(hold) &ge; &tau;; &tau; comes from the grid " + ", ".join(f"{t:g}" for t in cfg["tau_grid"])
+                     + f" and is chosen per outer fold on {cfg['inner_folds']} inner episode-grouped folds of that "
+                     "fold's training set only (never on test rows). The paper-label rows above are unchanged.</p>")
     for split in SPLIT_NAMES:
         parts.append(f"<h2 id='split-{split}'>{SPLIT_TITLES[split].capitalize()}</h2>")
         parts.append(_metrics_table(result, split))
         parts.append(_tuned_table(result, split))
+        parts.append(_hold_table(result, split))
         parts.append("<h3>Confusion tables (paper layout)</h3><div class='confusions'>")
         for name in result.config.models:
             oof = result.oof[name, split]
             parts.append(_confusion_html(ConfusionTable.from_predictions(oof.y_true, oof.y_pred), name))
         parts.append(_confusion_html(PAPER_TABLE_III, "paper Table III") + "</div>")
         parts.append("<h3>Stop at first positive, per category</h3>" + _category_table(result, split))
-        for key in (f"confusion_{split}", f"curves_{split}", f"outcomes_{split}"):
+        for key in (f"confusion_{split}", f"curves_{split}", f"outcomes_{split}", f"hold_outcomes_{split}"):
             if key in pngs:
                 parts.append(_img(pngs[key], key))
     if "tree" in pngs:

@@ -86,9 +86,16 @@ def curves_figure(result: ReportResult, split: str, path: Path) -> Path:
     return _save(fig, path)
 
 
-def outcome_figure(result: ReportResult, split: str, path: Path) -> Path:
-    """Stacked hold / drop / crush bars per category when stopping at the first positive, per model + oracle."""
-    panels = [(name, result.metrics["models"][name][split]["outcome_rates"]) for name in result.config.models]
+def outcome_figure(result: ReportResult, split: str, path: Path, hold_policy: bool = False) -> Path:
+    """Stacked hold / drop / crush bars per category when stopping at the first positive, per model + oracle.
+
+    With ``hold_policy`` the model panels show the hold-ability policy (first P(hold) >= tau) instead of the
+    paper-label decisions."""
+    if hold_policy:
+        panels = [(f"{name} hold policy", result.metrics["models"][name][split]["hold_policy"]["outcome_rates"])
+                  for name in result.config.models if "hold_policy" in result.metrics["models"][name][split]]
+    else:
+        panels = [(name, result.metrics["models"][name][split]["outcome_rates"]) for name in result.config.models]
     panels.append(("oracle (first hold)", result.metrics["oracle"]["first_hold"]))
     panels.append(("never stop", result.metrics["oracle"]["close_fully"]))
     categories = ["overall", *sorted(panels[0][1]["by_category"])]
@@ -108,7 +115,8 @@ def outcome_figure(result: ReportResult, split: str, path: Path) -> Path:
         ax.invert_yaxis()
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, bbox_to_anchor=(0.5, -0.04))
-    fig.suptitle(f"Stop at the first positive: result per category, {SPLIT_TITLES[split]}", fontsize=10)
+    what = "first P(hold) >= tau (hold-ability policy)" if hold_policy else "the first positive"
+    fig.suptitle(f"Stop at {what}: result per category, {SPLIT_TITLES[split]}", fontsize=10)
     return _save(fig, path)
 
 
@@ -143,13 +151,17 @@ def learning_figure(result: ReportResult, path: Path) -> Path:
 
 def write_plots(result: ReportResult, out: Path) -> dict[str, Path]:
     """Write every figure into ``out``; returns paths keyed ``confusion_<split>``, ``curves_<split>``,
-    ``outcomes_<split>``, ``tree`` (when a tree was fitted) and ``learning_curve`` (when computed)."""
+    ``outcomes_<split>``, ``hold_outcomes_<split>`` (with the hold-ability policy), ``tree`` (when a tree was
+    fitted) and ``learning_curve`` (when computed)."""
     out = Path(out)
     paths: dict[str, Path] = {}
     for split in SPLIT_NAMES:
         paths[f"confusion_{split}"] = confusion_figure(result, split, out / f"confusion_{split}.png")
         paths[f"curves_{split}"] = curves_figure(result, split, out / f"curves_{split}.png")
         paths[f"outcomes_{split}"] = outcome_figure(result, split, out / f"outcomes_{split}.png")
+        if any("hold_policy" in result.metrics["models"][n][split] for n in result.config.models):
+            paths[f"hold_outcomes_{split}"] = outcome_figure(result, split, out / f"hold_outcomes_{split}.png",
+                                                             hold_policy=True)
     if result.tree is not None:
         paths["tree"] = tree_figure(result, out / "tree.png")
     if len(result.learning):

@@ -56,6 +56,41 @@ def test_cli_writes_artifact_with_card(dataset: Path, tmp_path: Path) -> None:
     assert est.get_params()["clf__random_state"] == 3
 
 
+def test_hold_target_round_trip(dataset: Path, tmp_path: Path) -> None:
+    """--target hold: the card says task hold, carries the inner-CV tau as decision_threshold and a CV hold-policy
+    summary; the artifact loads back with the same estimator classes and P(hold) applies the threshold."""
+    from graspprim.dataset.groups import groups_view
+    from graspprim.dataset.reader import load_frames
+    from graspprim.models.features import design_matrix
+    from graspprim.models.hold_policy import TAU_GRID, tune_tau
+    from graspprim.models.registry import make_estimator
+
+    out = tmp_path / "hold"
+    result = CliRunner().invoke(_app(), [str(dataset), "--model", "dt", "--out", str(out), "--target", "hold",
+                                         "--cv-folds", "3"])
+    assert result.exit_code == 0, result.output + repr(result.exception)
+    assert "decision_threshold" in result.output and "hold-ability policy" in result.output
+    est, card = load_artifact(out)
+    assert card["task"] == "hold" and card["model"] == "dt" and card["label"].startswith("hold-ability")
+    assert card["decision_threshold"] in TAU_GRID and card["threshold_tuning"]["grid"] == list(TAU_GRID)
+    groups = groups_view(load_frames(dataset)).sort_values(["episode_index", "group_index"]).reset_index(drop=True)
+    X, _, _ = design_matrix(groups, 8)
+    y_hold = (groups["outcome"] == 1).to_numpy()
+    assert card["training"]["n_positives"] == int(y_hold.sum()) and card["training"]["n_rows"] == len(groups)
+    tau = tune_tau(lambda: make_estimator("dt", 0), X, groups, np.arange(len(groups)), seed=0)
+    assert card["decision_threshold"] == tau  # the tau of inner CV on the whole training set
+    hp = card["cv"]["hold_policy"]
+    assert len(hp["tau_per_fold"]) == 3 and sum(hp["outcome_rates"][k] for k in ("hold", "drop", "crush")) == \
+        pytest.approx(1.0)
+    p_hold = est.predict_proba(X)[:, 1]
+    assert np.array_equal(p_hold, make_estimator("dt", 0).fit(X, y_hold).predict_proba(X)[:, 1])
+    assert type(est.steps[-1][1]).__name__ == "DecisionTreeClassifier"
+    with pytest.raises(ModelsError, match="target"):
+        train_model(dataset, "dt", tmp_path / "bad", target="crush")
+    with pytest.raises(ModelsError, match="hold target"):
+        train_model(dataset, "primitive", tmp_path / "bad", target="hold")
+
+
 def test_temporal_and_primitive_train(dataset: Path, tmp_path: Path) -> None:
     """The temporal model and the primitive chooser train and load back (CV off to stay fast)."""
     card = train_model(dataset, "temporal", tmp_path / "t", cv_folds=0, history=3)

@@ -63,10 +63,35 @@ def test_metrics_json_has_every_model_split_and_metric(built):
     assert "tuned" not in metrics["models"]["temporal"]["grouped_kfold"]
 
 
+def test_metrics_json_has_a_hold_policy_entry_per_model_and_split(built):
+    """Every model and split has a hold-ability policy entry: outcome rates, tau per fold from the grid, AUC."""
+    result, paths, _, _ = built
+    metrics = json.loads(paths["metrics"].read_text())
+    grid = metrics["config"]["tau_grid"]
+    assert grid[0] == 0.5 and grid[-1] == 0.95 and metrics["config"]["hold_policy"] is True
+    for name in MODELS:
+        for split, n_folds in (("grouped_kfold", 4), ("leave_objects_out", 3)):
+            h = metrics["models"][name][split]["hold_policy"]
+            overall = h["outcome_rates"]["overall"]
+            assert overall["hold"] + overall["drop"] + overall["crush"] == pytest.approx(1.0)
+            assert overall["n_episodes"] == 48
+            assert set(h["outcome_rates"]["by_category"]) == {"cup", "fruit", "slender", "flat", "container"}
+            assert len(h["tau_per_fold"]) == n_folds and set(h["tau_per_fold"]) <= set(grid)
+            assert h["tau"] == pytest.approx(np.mean(h["tau_per_fold"]))
+            assert 0.0 <= h["roc_auc"] <= 1.0
+            oof = result.hold_oof[name, split]
+            assert np.array_equal(oof.y_true, (result.groups["outcome"] == 1).to_numpy())
+    # the synthetic hold state follows the current switches: P(hold) is learnable, and stopping at the first
+    # P(hold) >= tau holds more often than stopping at the first positive of the paper-label tree
+    dt = metrics["models"]["dt"]["grouped_kfold"]
+    assert dt["hold_policy"]["roc_auc"] > 0.8
+    assert dt["hold_policy"]["outcome_rates"]["overall"]["hold"] > dt["outcome_rates"]["overall"]["hold"]
+
+
 def test_progress_ticks_once_per_fitted_fold(built):
     """The progress callback fires once per fold and learning-curve fit, as planned_steps predicts."""
     _, _, ticks, planned = built
-    assert len(ticks) == planned == 3 * (4 + 3) + 2 * 2 * 2
+    assert len(ticks) == planned == 2 * 3 * (4 + 3) + 2 * 2 * 2  # stop and hold-ability runs, learning curve
 
 
 def test_the_decision_tree_learns_the_synthetic_rule(built):
@@ -82,13 +107,14 @@ def test_pngs_are_written_beside_a_self_contained_page(built):
     _, paths, _, _ = built
     pngs = {k: p for k, p in paths.items() if k not in ("metrics", "html")}
     assert {"tree", "learning_curve", "confusion_grouped_kfold", "curves_leave_objects_out",
-            "outcomes_grouped_kfold"} <= set(pngs)
+            "outcomes_grouped_kfold", "hold_outcomes_grouped_kfold", "hold_outcomes_leave_objects_out"} <= set(pngs)
     for p in pngs.values():
         assert p.read_bytes()[:8] == PNG_MAGIC and p.stat().st_size > 5000
     page = paths["html"].read_text()
     assert page.count('src="data:image/png;base64,') == len(pngs)
     assert not re.search(r"""(src|href)=["'](https?:|//|[^"'d#])""", page)
     assert "537/579" in page and "paper Table III" in page
+    assert page.count("<table class='hold-policy'") == 2 and "hold-ability policy" in page
 
 
 def _chromium() -> str | None:
@@ -102,6 +128,9 @@ window.addEventListener('load', () => {
                metrics: document.querySelectorAll('table.metrics').length,
                confusion: document.querySelectorAll('table.confusion').length,
                tuned: document.querySelectorAll('table.tuned').length,
+               hold: [...document.querySelectorAll('table.hold-policy')].map(t => [t.id, t.rows.length,
+                      t.rows[1].cells[0].textContent, t.rows[t.rows.length - 2].cells[0].textContent]),
+               holdcats: document.querySelectorAll('table.hold-policy-categories').length,
                targets: document.querySelectorAll('#targets li').length,
                cells: [...document.querySelectorAll('table.metrics td')].map(td => td.textContent).slice(0, 12),
                imgs};
@@ -128,6 +157,12 @@ def test_page_renders_tables_and_images_in_headless_chromium(built, tmp_path):
     assert found, f"no probe in DOM (rc {proc.returncode}): {proc.stderr[-2000:]}"
     probe = json.loads(found.group(1).replace("&quot;", '"').replace("&amp;", "&"))
     assert probe["metrics"] == 2 and probe["tuned"] == 2 and probe["targets"] == 3
+    # the hold-ability table of each split: header + one row per model + oracle + never-stop, shown on the page
+    assert [h[0] for h in probe["hold"]] == ["hold-policy-grouped_kfold", "hold-policy-leave_objects_out"]
+    for _, n_rows, first, oracle in probe["hold"]:
+        assert n_rows == 1 + len(MODELS) + 2 and first == "dt, hold-ability policy"
+        assert oracle == "oracle: stop at first hold"
+    assert probe["holdcats"] == 2
     assert probe["confusion"] == 2 * (len(MODELS) + 1)
     assert probe["cells"][0] == "dt"
     n_png = len([k for k in paths if k not in ("metrics", "html")])
