@@ -18,8 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from graspprim.dataset.cli import summarize
 from graspprim.sim_collect.collect import CollectConfig, collect
-from graspprim.sim_collect.summary import summarize
 
 
 def _run(out: Path, episodes: int, workers: int) -> dict:
@@ -54,8 +54,8 @@ def main() -> None:
     result = {
         "benchmark": "collect_speed",
         "paper_scale": {**full, "frames": summary["frames"], "groups": summary["groups"],
-                        "positive_groups": summary["positive_groups"],
-                        "positive_share_groups": summary["positive_share_groups"],
+                        "positive_groups": summary["positives"]["groups"],
+                        "positive_share_groups": summary["positives"]["group_share"],
                         "episodes_with_hold": summary["episodes_with_hold"]},
         "scaling": {"one_worker": one, "two_workers": two, "speedup": one["wall_s"] / two["wall_s"],
                     "byte_identical_1_vs_2_workers": identical},

@@ -4,27 +4,26 @@ The CLI (``graspprim.dataset.cli``) and the synthetic episode maker (``graspprim
 not re-exported: import them from their modules.
 """
 
-from graspprim.dataset.errors import DatasetError, DatasetFormatError, EpisodeRecordError
-from graspprim.dataset.groups import groups_view
-from graspprim.dataset.reader import load_episodes, load_frames, read_info
-from graspprim.dataset.schema import EPISODE_FEATURES, FEATURES, STATE_NAMES, EpisodeRecord
-from graspprim.dataset.splits import split_by_episode, split_by_object
-from graspprim.dataset.writer import ConsolidationReport, DatasetWriter
+from __future__ import annotations
 
-__all__ = [
-    "EPISODE_FEATURES",
-    "FEATURES",
-    "STATE_NAMES",
-    "ConsolidationReport",
-    "DatasetError",
-    "DatasetFormatError",
-    "DatasetWriter",
-    "EpisodeRecord",
-    "EpisodeRecordError",
-    "groups_view",
-    "load_episodes",
-    "load_frames",
-    "read_info",
-    "split_by_episode",
-    "split_by_object",
-]
+from graspprim.lazy import lazy_exports
+
+_EXPORTS = {
+    "DatasetError": "graspprim.dataset.errors",
+    "DatasetFormatError": "graspprim.dataset.errors",
+    "EpisodeRecordError": "graspprim.dataset.errors",
+    "groups_view": "graspprim.dataset.groups",
+    "load_episodes": "graspprim.dataset.reader",
+    "load_frames": "graspprim.dataset.reader",
+    "read_info": "graspprim.dataset.reader",
+    "EPISODE_FEATURES": "graspprim.dataset.schema",
+    "FEATURES": "graspprim.dataset.schema",
+    "STATE_NAMES": "graspprim.dataset.schema",
+    "EpisodeRecord": "graspprim.dataset.schema",
+    "split_by_episode": "graspprim.dataset.splits",
+    "split_by_object": "graspprim.dataset.splits",
+    "ConsolidationReport": "graspprim.dataset.writer",
+    "DatasetWriter": "graspprim.dataset.writer",
+}
+
+__all__, __getattr__, __dir__ = lazy_exports("graspprim.dataset", _EXPORTS)

@@ -12,17 +12,16 @@ import json
 from pathlib import Path
 from typing import Any
 
-import pandas as pd
 import typer
 from rich.console import Console
 from rich.table import Table
 
 from graspprim.dataset.errors import DatasetError
-from graspprim.dataset.groups import groups_view
-from graspprim.dataset.reader import load_frames, read_info
 from graspprim.dataset.schema import OUTCOME_NAMES
 
-__all__ = ["app", "info", "summarize"]
+PAPER_GROUPS, PAPER_POSITIVES = 3132, 592  # paper 004, Table III
+
+__all__ = ["app", "info", "print_summary", "summarize"]
 
 app = typer.Typer(help="Inspect graspprim datasets (LeRobot v3.0 layout).", no_args_is_help=True,
                   add_completion=False, pretty_exceptions_enable=False)
@@ -33,7 +32,7 @@ def _group() -> None:
     """Inspect graspprim datasets (LeRobot v3.0 layout)."""
 
 
-def _outcomes(groups: pd.DataFrame, by: str) -> dict[str, dict[str, int]]:
+def _outcomes(groups, by: str) -> dict[str, dict[str, int]]:
     out: dict[str, dict[str, int]] = {}
     for key, part in groups.groupby(by, sort=True):
         counts = part["outcome"].value_counts()
@@ -50,12 +49,16 @@ def summarize(root: Path) -> dict[str, Any]:
         root: Dataset folder.
 
     Returns:
-        ``episodes, frames, groups`` (paper-style, see :func:`groups_view`), ``positives`` (``stop = 1``
-        groups and frames, with their shares), and group outcome counts per primitive and per object category.
+        ``episodes, frames, groups`` (paper-style, see :func:`~graspprim.dataset.groups.groups_view`),
+        ``positives`` (``stop = 1`` groups and frames, with their shares), ``episodes_with_hold``, and group
+        outcome counts per primitive and per object category.
 
     Raises:
         DatasetFormatError: if the dataset is missing or off-schema.
     """
+    from graspprim.dataset.groups import groups_view  # pandas: only when a dataset is read
+    from graspprim.dataset.reader import load_frames, read_info
+
     info = read_info(root)
     frames = load_frames(root)
     groups = groups_view(frames)
@@ -72,6 +75,7 @@ def summarize(root: Path) -> dict[str, Any]:
             "frames": pos_frames,
             "frame_share": pos_frames / len(frames) if len(frames) else 0.0,
         },
+        "episodes_with_hold": int(groups.groupby("episode_index")["stop"].max().sum()),
         "outcomes_by_primitive": _outcomes(groups, "primitive"),
         "outcomes_by_category": _outcomes(groups, "category"),
     }
@@ -102,11 +106,18 @@ def info(
     if as_json:
         typer.echo(json.dumps(summary, indent=2, sort_keys=True))
         return
+    print_summary(summary)
+
+
+def print_summary(summary: dict[str, Any]) -> None:
+    """Print a :func:`summarize` result as text and tables, with the paper's positive share beside ours."""
     console = Console()
     pos = summary["positives"]
     console.print(f"[bold]{summary['root']}[/bold]  ({summary['fps']} Hz)")
-    console.print(f"episodes {summary['episodes']}   frames {summary['frames']}   groups {summary['groups']}")
-    console.print(f"positives (stop = 1): {pos['groups']} groups ({pos['group_share']:.1%}), "
+    console.print(f"episodes {summary['episodes']}   frames {summary['frames']}   groups {summary['groups']}   "
+                  f"executions reaching a hold {summary['episodes_with_hold']}")
+    console.print(f"positives (stop = 1): {pos['groups']} groups ({pos['group_share']:.1%}; paper "
+                  f"{PAPER_POSITIVES}/{PAPER_GROUPS} = {PAPER_POSITIVES / PAPER_GROUPS:.1%}), "
                   f"{pos['frames']} frames ({pos['frame_share']:.2%})")
     console.print(_table("group outcomes per primitive", summary["outcomes_by_primitive"], "primitive"))
     console.print(_table("group outcomes per object category", summary["outcomes_by_category"], "category"))

@@ -7,7 +7,7 @@ rotating calipers, the Fourier design matrix) stay in their modules and are inte
 
 from __future__ import annotations
 
-import importlib
+from graspprim.lazy import lazy_exports
 
 _EXPORTS = {
     "FeaturesError": "graspprim.features.errors",
@@ -28,14 +28,4 @@ _EXPORTS = {
     "select_grasps": "graspprim.features.selection",
 }
 
-__all__ = tuple(_EXPORTS)
-
-
-def __getattr__(name: str) -> object:
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'graspprim.features' has no attribute {name!r}; available: {', '.join(__all__)}")
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__all__, __getattr__, __dir__ = lazy_exports("graspprim.features", _EXPORTS)

@@ -9,7 +9,7 @@ re-exported.
 
 from __future__ import annotations
 
-import importlib
+from graspprim.lazy import lazy_exports
 
 _EXPORTS = {
     "ModelsError": "graspprim.models.errors",
@@ -30,14 +30,4 @@ _EXPORTS = {
     "compare_with_rule": "graspprim.models.primitive",
 }
 
-__all__ = tuple(_EXPORTS)
-
-
-def __getattr__(name: str) -> object:
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'graspprim.models' has no attribute {name!r}; available: {', '.join(__all__)}")
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__all__, __getattr__, __dir__ = lazy_exports("graspprim.models", _EXPORTS)

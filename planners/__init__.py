@@ -9,43 +9,31 @@ Analyses that are not grasp planners (soft-finger models, DWA) live in :mod:`.so
 plotting helpers and the flat-object procedure/kinematics modules are intentionally not re-exported.
 """
 
-from graspprim.planners.errors import PlannerError, PlannerParamsError, UnknownPlannerError
-from graspprim.planners.flat_object import FlatObjectParams
-from graspprim.planners.floating_visual import FloatingVisualParams
-from graspprim.planners.grasp import Grasp
-from graspprim.planners.params import PlannerParams
-from graspprim.planners.quality import (
-    grasp_matrix,
-    is_force_closure,
-    q1_min_singular_value,
-    q2_ellipsoid_volume,
-    q3_epsilon,
-    quality_indices,
-    stability_coefficient,
-)
-from graspprim.planners.registry import PlannerEntry, get_planner, list_planners, register
-from graspprim.planners.stability_ga import StabilityGAParams
-from graspprim.planners.three_finger import ThreeFingerParams
+from __future__ import annotations
 
-__all__ = (
-    "FlatObjectParams",
-    "FloatingVisualParams",
-    "Grasp",
-    "PlannerEntry",
-    "PlannerError",
-    "PlannerParams",
-    "PlannerParamsError",
-    "StabilityGAParams",
-    "ThreeFingerParams",
-    "UnknownPlannerError",
-    "get_planner",
-    "grasp_matrix",
-    "is_force_closure",
-    "list_planners",
-    "q1_min_singular_value",
-    "q2_ellipsoid_volume",
-    "q3_epsilon",
-    "quality_indices",
-    "register",
-    "stability_coefficient",
-)
+from graspprim.lazy import lazy_exports
+
+_EXPORTS = {
+    "PlannerError": "graspprim.planners.errors",
+    "PlannerParamsError": "graspprim.planners.errors",
+    "UnknownPlannerError": "graspprim.planners.errors",
+    "FlatObjectParams": "graspprim.planners.flat_object",
+    "FloatingVisualParams": "graspprim.planners.floating_visual",
+    "Grasp": "graspprim.planners.grasp",
+    "PlannerParams": "graspprim.planners.params",
+    "grasp_matrix": "graspprim.planners.quality",
+    "is_force_closure": "graspprim.planners.quality",
+    "q1_min_singular_value": "graspprim.planners.quality",
+    "q2_ellipsoid_volume": "graspprim.planners.quality",
+    "q3_epsilon": "graspprim.planners.quality",
+    "quality_indices": "graspprim.planners.quality",
+    "stability_coefficient": "graspprim.planners.quality",
+    "PlannerEntry": "graspprim.planners.registry",
+    "get_planner": "graspprim.planners.registry",
+    "list_planners": "graspprim.planners.registry",
+    "register": "graspprim.planners.registry",
+    "StabilityGAParams": "graspprim.planners.stability_ga",
+    "ThreeFingerParams": "graspprim.planners.three_finger",
+}
+
+__all__, __getattr__, __dir__ = lazy_exports("graspprim.planners", _EXPORTS)

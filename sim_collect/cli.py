@@ -114,9 +114,10 @@ def collect(
     """Collect physics-labelled grasp executions into a LeRobot v3.0 dataset (resumable)."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
+    from graspprim.dataset.cli import print_summary, summarize
     from graspprim.sim_collect.collect import CollectConfig
     from graspprim.sim_collect.collect import collect as run_collect
-    from graspprim.sim_collect.summary import plot_first_hold, print_summary
+    from graspprim.sim_collect.first_hold_plot import plot_first_hold
 
     cfg = CollectConfig(out=out, episodes=episodes, seed=seed, objects=objects, workers=workers, backend=backend,
                         address=address, resume=resume, fps=fps, primitive_mix=primitive_mix)
@@ -135,5 +136,5 @@ def collect(
             progress.update(task, rate=new[0] / max(progress.tasks[task].elapsed or 0.0, 1e-9))
 
         run_collect(cfg, on_start=start, on_episode=advance)
-    print_summary(out)
+    print_summary(summarize(out))
     typer.echo(f"wrote {plot_first_hold(out, out / 'first_hold.png', objects)}")

@@ -82,7 +82,7 @@ class Snapshot:
     motor_cmd_deg: float
 
 
-@dataclass
+@dataclass(slots=True)
 class Observation:
     """One sampling moment: the paper's data group and privileged ground truth.
 
@@ -256,7 +256,7 @@ class GraspEnv:
         a_deg = min(max(math.degrees(d.qpos[self._motor_qadr]), 0.0), MOTOR_ANGLE_MAX_DEG)
         return Observation(
             M=self.pose.code,
-            T=(touch >= self._thresholds).astype(np.uint8),
+            T=(touch >= self._thresholds).view(np.uint8),
             P=self._cups.bits(),
             A_deg=a_deg,
             A_bin=angle_bin(a_deg),

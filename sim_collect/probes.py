@@ -31,6 +31,7 @@ class ContactProbe:
         # hand_sensors_xml declares the pad and finger contact sensors back to back: read them as slices.
         pad0 = model.sensor_adr[model.sensor(f"contact_{PAD_NAMES[0]}").id]
         self.pad_block = slice(pad0, pad0 + len(PAD_NAMES) * PAD_CONTACT_DIM)
+        self.pad_found = slice(pad0, pad0 + len(PAD_NAMES) * PAD_CONTACT_DIM, PAD_CONTACT_DIM)
         finger0 = model.sensor_adr[model.sensor("contact_left_finger").id]
         self.finger_block = slice(finger0, finger0 + 8)  # (found, fx, fy, fz) per finger
         # Inner face of a left pad is +x of its link frame, of a right pad -x.
@@ -65,10 +66,10 @@ class ContactProbe:
     def covered_pads(self, cfg: SensorConfig) -> np.ndarray:
         """(8,) bool: cups sealed by the object (see :func:`pad_coverage`)."""
         d = self.data
-        block = d.sensordata[self.pad_block].reshape(len(PAD_NAMES), PAD_CONTACT_DIM)  # found, force, centroid
         covered = np.zeros(len(PAD_NAMES), dtype=bool)
-        if not block[:, 0].any():
+        if not d.sensordata[self.pad_found].any():  # no pad touches the object: the common case
             return covered
+        block = d.sensordata[self.pad_block].reshape(len(PAD_NAMES), PAD_CONTACT_DIM)  # found, force, centroid
         xmat, xpos = d.geom_xmat, d.geom_xpos
         for i, row in enumerate(block.tolist()):
             if row[0] > 0:

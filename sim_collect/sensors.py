@@ -106,7 +106,7 @@ class SuctionCups:
 
     def bits(self) -> np.ndarray:
         """P: 1 where the vacuum has passed the threshold, shape (8,), uint8."""
-        return (self.vacuum_kpa >= self.cfg.vacuum_threshold_kpa).astype(np.uint8)
+        return (self.vacuum_kpa >= self.cfg.vacuum_threshold_kpa).view(np.uint8)
 
     def suction_level(self) -> np.ndarray:
         """Adhesion control in 0..1, proportional to the vacuum, shape (8,).

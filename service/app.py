@@ -1,0 +1,72 @@
+"""``create_app(settings) -> FastAPI``: the prediction service, with its models loaded."""
+
+from __future__ import annotations
+
+import logging
+
+from fastapi import FastAPI
+
+from graspprim.service.config import Settings
+from graspprim.service.deps import ServiceState
+from graspprim.service.handlers import install_handlers
+from graspprim.service.metrics import Metrics
+from graspprim.service.middleware import ServiceMiddleware
+from graspprim.service.model_registry import ModelRegistry
+
+__all__ = ["create_app"]
+
+log = logging.getLogger(__name__)
+
+DESCRIPTION = """\
+When should a soft hand stop closing? Each sampling moment the hand sends a data group
+{M mode, T 8 tactile bits, P 8 pressure bits, A motor angle} and a classifier answers stop or not (Wu et al.).
+
+* `POST /v1/stop`, `POST /v1/stop/batch`: decisions over HTTP.
+* `WS /v1/stop/stream` (not shown in OpenAPI, which has no WebSocket routes): one connection per grasp
+  execution; each text message a group `{"mode", "tactile", "pressure", "angle_deg", "seq"?}`, each reply
+  `{"stop", "p_hold", "model", "version", "seq"}` or `{"error", "field", "seq"}`; per-connection history.
+* `POST /v1/grasp`: point cloud -> ranked grasp candidates; `POST /v1/plan/<planner>`: the geometric planners.
+* Errors are JSON `{"error": message, "field": "body.tactile.3"}` with a 4xx status.
+"""
+
+
+def create_app(settings: Settings) -> FastAPI:
+    """Build the app and load every model of ``settings.models_dir``.
+
+    Args:
+        settings: The service settings.
+
+    Returns:
+        The FastAPI app; ``app.state.service`` holds the settings, the model registry and the metrics.
+    """
+    from graspprim.service.routes import grasp, health, models, plan, stop, stream
+
+    registry = ModelRegistry(settings.models_dir)
+    registry.load_all()
+    metrics = Metrics()
+    metrics.set_models(registry.models)
+    log.info("loaded models %s from %s", sorted(registry.models), settings.models_dir)
+
+    app = FastAPI(title="graspprim prediction service", version="1", description=DESCRIPTION,
+                  openapi_tags=[{"name": "stop", "description": "Stop decisions"},
+                                {"name": "models", "description": "Loaded model artifacts"},
+                                {"name": "grasp", "description": "Grasp selection from point clouds"},
+                                {"name": "plan", "description": "Geometric planners of papers 000-003"},
+                                {"name": "health", "description": "Liveness and metrics"}])
+    app.state.service = ServiceState(settings=settings, registry=registry, metrics=metrics)
+    install_handlers(app)
+    app.include_router(health.router)
+    app.include_router(models.router)
+    app.include_router(stop.router)
+    if settings.enable_naive_route:
+        app.include_router(stop.naive_router)
+    app.include_router(stream.router)
+    app.include_router(grasp.router)
+    app.include_router(plan.build_router())
+    if settings.cors_origins:
+        from fastapi.middleware.cors import CORSMiddleware
+
+        app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins, allow_methods=["GET", "POST"],
+                           allow_headers=["Content-Type", "X-API-Key"])
+    app.add_middleware(ServiceMiddleware, metrics=metrics, max_body_bytes=settings.max_body_bytes)
+    return app

@@ -1,0 +1,73 @@
+"""``graspprim serve``: run the prediction service with uvicorn.
+
+Examples::
+
+    graspprim serve --models artifacts/                       # every artifact folder below artifacts/
+    graspprim serve --models artifacts/dt --port 8001         # one artifact folder
+    GRASPPRIM_KEY=s3cret graspprim serve --models artifacts/ --api-key-env GRASPPRIM_KEY
+
+It listens on 127.0.0.1 unless ``--host`` says otherwise; uvicorn runs with uvloop, httptools (HTTP) and the
+sans-I/O websockets protocol (WebSocket), one worker (the models live in that process).
+"""
+
+from __future__ import annotations
+
+import gc
+import os
+from pathlib import Path
+
+import typer
+
+__all__ = ["serve"]
+
+_WS_IMPLEMENTATIONS = ("websockets-sansio", "websockets", "wsproto")
+
+
+def serve(
+    models: Path = typer.Option(..., "--models", help="Folder of artifact folders (or one artifact folder)."),
+    host: str = typer.Option("127.0.0.1", "--host", help="Bind address (loopback by default)."),
+    port: int = typer.Option(8000, "--port", help="TCP port."),
+    api_key_env: str | None = typer.Option(None, "--api-key-env",
+                                           help="Name of an environment variable holding the API key that guards "
+                                                "model reloads."),
+    cors_origin: list[str] = typer.Option([], "--cors-origin", help="Allow this CORS origin (repeatable)."),
+    log_level: str = typer.Option("warning", "--log-level", help="uvicorn log level."),
+    access_log: bool = typer.Option(False, "--access-log/--no-access-log", help="uvicorn access log."),
+    ws: str = typer.Option("websockets-sansio", "--ws",
+                           help="uvicorn WebSocket implementation: websockets-sansio | websockets | wsproto."),
+) -> None:
+    """Serve stop decisions, grasp selection and the planners over HTTP and WebSocket."""
+    import uvicorn
+
+    from graspprim.service.app import create_app
+    from graspprim.service.config import Settings
+    from graspprim.service.errors import ConfigError
+
+    if ws not in _WS_IMPLEMENTATIONS:
+        raise ConfigError(f"--ws must be one of {list(_WS_IMPLEMENTATIONS)}, got {ws!r}")
+    api_key = None
+    if api_key_env:
+        api_key = os.environ.get(api_key_env)
+        if not api_key:
+            raise ConfigError(f"--api-key-env {api_key_env}: the environment variable is unset or empty")
+    try:
+        settings = Settings(models_dir=models, host=host, port=port, api_key=api_key, cors_origins=cors_origin)
+    except ValueError as exc:
+        raise ConfigError(f"invalid settings: {exc}") from exc
+    app = create_app(settings)
+    # Everything loaded so far (sklearn, torch, the models) lives for the whole process: move it out of the
+    # collector's generations so a full collection never walks it in the middle of a 1 kHz stream.
+    gc.collect()
+    gc.freeze()
+    uvicorn.run(app, host=settings.host, port=settings.port, http="httptools", ws=ws, loop="uvloop",
+                log_level=log_level, access_log=access_log, ws_max_size=settings.max_ws_message_bytes * 4,
+                lifespan="off")
+
+
+def main() -> None:
+    """``python -m graspprim.service.cli --models DIR`` (before ``graspprim serve`` is registered)."""
+    typer.run(serve)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,57 @@
+"""Service settings: one pydantic-settings class, read from ``GRASPPRIM_*`` environment variables or arguments.
+
+``graspprim serve`` builds it from its options; tests build it directly (``Settings(models_dir=tmp)``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydantic import Field, SecretStr, field_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+__all__ = ["Settings"]
+
+
+class Settings(BaseSettings):
+    """Configuration of one service instance."""
+
+    model_config = SettingsConfigDict(env_prefix="GRASPPRIM_", env_ignore_empty=True, extra="ignore")
+
+    #: Folder of artifact folders (``graspprim train --out DIR/NAME``), or one artifact folder.
+    models_dir: Path
+    #: Bind address; loopback by default (the service has no TLS and only an optional API key).
+    host: str = "127.0.0.1"
+    #: TCP port.
+    port: int = Field(8000, ge=1, le=65535)
+    #: When set, guards ``POST /v1/models/{name}/reload`` (header ``X-API-Key``); ``None`` leaves it open.
+    api_key: SecretStr | None = None
+    #: Origins allowed by CORS; empty (the default) installs no CORS middleware at all.
+    cors_origins: list[str] = Field(default_factory=list)
+    #: Largest request body accepted, bytes (413 above).
+    max_body_bytes: int = Field(8 * 1024 * 1024, ge=1024)
+    #: Largest point cloud accepted by ``POST /v1/grasp``, points.
+    max_points: int = Field(200_000, ge=100)
+    #: Largest number of groups in ``POST /v1/stop/batch``.
+    max_batch: int = Field(10_000, ge=1)
+    #: Largest WebSocket message, bytes (an error reply above; the stream stays open).
+    max_ws_message_bytes: int = Field(4096, ge=256)
+    #: Planner runs (slow, CPU-bound) allowed at the same time; the rest wait.
+    planner_concurrency: int = Field(2, ge=1, le=64)
+    #: Also serve ``POST /v1/stop/naive`` (sklearn ``predict`` per request) -- for the latency benchmark only.
+    enable_naive_route: bool = False
+
+    @field_validator("models_dir")
+    @classmethod
+    def _models_dir_exists(cls, value: Path) -> Path:
+        value = Path(value).expanduser().resolve()
+        if not value.is_dir():
+            raise ValueError(f"models_dir {str(value)!r} is not a folder")
+        return value
+
+    @field_validator("host")
+    @classmethod
+    def _host_not_empty(cls, value: str) -> str:
+        if not value.strip():
+            raise ValueError("host must not be empty")
+        return value

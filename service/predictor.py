@@ -1,0 +1,189 @@
+"""A loaded model ready to decide: the estimator, its card, its version and the fastest way to call it.
+
+Decision trees (``dt``) are compiled (:class:`graspprim.models.compiled.CompiledTree`, ~1 us per decision);
+the temporal GRU runs as a verified NumPy forward pass (:mod:`graspprim.service.fast_temporal`); every other
+stop model gets its design-matrix row (current group + ``history`` lags with validity flags, as
+:func:`graspprim.models.features.design_matrix` builds it) and goes through ``predict_proba``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from graspprim.service.group import GroupValues, encode_current
+
+__all__ = ["History", "LoadedModel", "load_model"]
+
+_SLOT = 21  # 20 group features + validity flag per lag
+#: Longest history kept per stream (a model needing more than this sees zero-padded older slots).
+MAX_HISTORY = 64
+
+
+class History:
+    """The previous groups of one grasp execution (most recent last), for models with ``history > 0``."""
+
+    __slots__ = ("groups",)
+
+    def __init__(self) -> None:
+        self.groups: deque[list[float]] = deque(maxlen=MAX_HISTORY)
+
+    def row(self, current: list[float], k: int) -> list[float]:
+        """Design-matrix row: ``current`` then lags 1..k (each 20 features + valid flag, zeros when absent)."""
+        row = list(current)
+        n = len(self.groups)
+        for j in range(1, k + 1):
+            if j <= n:
+                row += self.groups[-j]
+                row.append(1.0)
+            else:
+                row += [0.0] * _SLOT
+        return row
+
+    def push(self, current: list[float]) -> None:
+        self.groups.append(current)
+
+
+@dataclass
+class LoadedModel:
+    """One artifact in memory.
+
+    Attributes:
+        name: Folder name (the ``{name}`` of the routes).
+        folder: The artifact folder.
+        version: ``<card created_at>+<sha256 of model.skops, 12 hex>``.
+        card: The model card.
+        estimator: The fitted estimator (as loaded by ``load_artifact``).
+        compiled: The compiled tree for ``dt`` models, else ``None``.
+        fast: The verified NumPy forward pass of a ``temporal`` model (:mod:`graspprim.service.fast_temporal`).
+        history: Lags the estimator's rows carry (0 for a bare 20-column model).
+    """
+
+    name: str
+    folder: Path
+    version: str
+    card: dict[str, Any]
+    estimator: Any
+    compiled: Any = None
+    fast: Any = None
+    history: int = 0
+    n_features: int = 20
+    loaded_at: float = field(default_factory=time.time)
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+
+    @property
+    def task(self) -> str:
+        return str(self.card.get("task"))
+
+    @property
+    def inline(self) -> bool:
+        """True when a decision is cheap enough (compiled tree, NumPy GRU) to run on the event loop itself;
+        other models (forests, boosting...) are called in a worker thread."""
+        return self.compiled is not None or self.fast is not None
+
+    @property
+    def uses_history(self) -> bool:
+        """True when the decision depends on earlier groups (the compiled tree reads only the current one)."""
+        return self.compiled is None and self.history > 0
+
+    def _proba(self, X: np.ndarray) -> np.ndarray:
+        if self.fast is not None:
+            return self.fast.p_stop(X)
+        est = self.estimator
+        with self._lock:  # torch modules are built lazily on first use; keep that single-threaded
+            proba = est.predict_proba(X)
+        classes = list(getattr(est, "classes_", [0, 1]))
+        return proba[:, classes.index(1)] if 1 in classes else proba[:, -1]
+
+    def _threshold(self) -> float:
+        return float(getattr(self.estimator, "threshold", 0.5))
+
+    def decide(self, g: GroupValues, history: History | None = None) -> tuple[bool, float]:
+        """Stop decision for one group; ``history`` (if given) supplies the previous groups and is updated."""
+        if self.compiled is not None:
+            label, p = self.compiled.decide(*g)
+            if history is not None and self.history:
+                history.push(encode_current(*g))
+            return bool(label == 1), p
+        current = encode_current(*g)
+        row = history.row(current, self.history) if history is not None else History().row(current, self.history)
+        if history is not None:
+            history.push(current)
+        p = float(self._proba(np.asarray([row], dtype=np.float32))[0])
+        return self._stop_of(p), p
+
+    def _stop_of(self, p: float) -> bool:
+        t = self._threshold()
+        # sklearn's predict is argmax of predict_proba (ties go to class 0); TemporalClassifier uses p >= threshold.
+        return p >= t if hasattr(self.estimator, "threshold") else p > t
+
+    def decide_many(self, groups: list[GroupValues], sequence: bool) -> list[tuple[bool, float]]:
+        """Decisions for many groups: independent (no history) or, with ``sequence``, one execution in order."""
+        if self.compiled is not None:
+            return [(bool(lab == 1), p) for lab, p in (self.compiled.decide(*g) for g in groups)]
+        hist = History()
+        rows = []
+        for g in groups:
+            current = encode_current(*g)
+            rows.append((hist if sequence else History()).row(current, self.history))
+            if sequence:
+                hist.push(current)
+        ps = self._proba(np.asarray(rows, dtype=np.float32).reshape(len(rows), self.n_features))
+        return [(self._stop_of(float(p)), float(p)) for p in ps]
+
+    def naive_decide(self, g: GroupValues) -> tuple[bool, float]:
+        """The same decision through sklearn's ``predict`` + ``predict_proba`` on one row (the naive baseline)."""
+        row = np.asarray([History().row(encode_current(*g), self.history)], dtype=np.float32)
+        est = self.estimator
+        with self._lock:
+            label = est.predict(row)[0]
+            proba = est.predict_proba(row)[0]
+        classes = list(getattr(est, "classes_", [0, 1]))
+        return bool(label == 1), float(proba[classes.index(1)] if 1 in classes else proba[-1])
+
+
+def _sha256_prefix(path: Path) -> str:
+    digest = hashlib.sha256()
+    with path.open("rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()[:12]
+
+
+def load_model(name: str, folder: Path) -> LoadedModel:
+    """Load an artifact folder through :func:`graspprim.models.artifacts.load_artifact` and prepare it.
+
+    Raises:
+        ArtifactError: whatever ``load_artifact`` refuses (pickle files, untrusted types, bad node arrays...).
+    """
+    from graspprim.models.artifacts import MODEL_NAME, load_artifact
+    from graspprim.models.features import history_of
+
+    estimator, card = load_artifact(folder)
+    version = f"{card.get('created_at', 'unknown')}+{_sha256_prefix(folder / MODEL_NAME)}"
+    model = LoadedModel(name=name, folder=folder, version=version, card=card, estimator=estimator)
+    if card.get("task") == "stop":
+        n_features = int(getattr(estimator, "n_features_in_", 20))
+        model.n_features = n_features
+        try:
+            model.history = history_of(n_features)
+        except Exception:  # noqa: BLE001 - a stop model with an unexpected width: use the card's value
+            model.history = int(card.get("history") or 0)
+        if card.get("model") == "dt":
+            from graspprim.models.compiled import CompiledTree
+
+            model.compiled = CompiledTree.from_sklearn(estimator)
+        else:
+            if card.get("model") == "temporal":
+                from graspprim.service.fast_temporal import NumpyGRU
+
+                model.fast = NumpyGRU.from_estimator(estimator)
+            model.decide((1, (0,) * 8, (0,) * 8, 0))  # warm up (e.g. builds a torch module) before any request
+    return model

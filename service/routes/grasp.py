@@ -1,0 +1,167 @@
+"""``POST /v1/grasp``: a point cloud -> ranked grasp candidates and the primitive (the feature pipeline).
+
+Three body types, told apart by ``Content-Type``:
+
+* ``application/json``: ``{"points": [[x, y, z], ...]}`` (metres, world frame, z up) or the bare list;
+* ``application/octet-stream``: little-endian float32 ``x y z`` triples (12 bytes per point);
+* ``multipart/form-data``: a file field ``cloud`` holding a ``.ply``, ``.pcd`` or ``.npy`` file.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import anyio
+import numpy as np
+from fastapi import APIRouter, Request
+
+from graspprim.service.deps import StateDep
+from graspprim.service.errors import BadInputError, PayloadTooLargeError
+from graspprim.service.schemas import GraspResponse, error_responses
+
+__all__ = ["router", "finite_or_none"]
+
+log = logging.getLogger(__name__)
+router = APIRouter(prefix="/v1", tags=["grasp"])
+_UPLOAD_SUFFIXES = (".ply", ".pcd", ".npy")
+_POINT = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
+_BOX = [[x * 0.01, y * 0.01, z * 0.01] for x in range(-2, 3) for y in range(-1, 2) for z in range(0, 5)]
+_OPENAPI_BODY = {"requestBody": {"required": True, "content": {
+    "application/json": {"schema": {"type": "object", "required": ["points"], "additionalProperties": False,
+                                    "properties": {"points": {"type": "array", "items": _POINT}}},
+                         "example": {"points": _BOX[:4]}},
+    "application/octet-stream": {"schema": {"type": "string", "format": "binary"},
+                                 "description": "Little-endian float32 x, y, z triples."},
+    "multipart/form-data": {"schema": {"type": "object", "required": ["cloud"],
+                                       "properties": {"cloud": {"type": "string", "format": "binary"}}},
+                            "description": "A .ply, .pcd or .npy file in the field `cloud`."}}}}
+
+
+def finite_or_none(value: Any) -> Any:
+    """Copy of a JSON-like value with every non-finite float replaced by ``None`` (JSON has no NaN)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite_or_none(v) for v in value]
+    if isinstance(value, np.generic):
+        return finite_or_none(value.item())
+    if isinstance(value, np.ndarray):
+        return finite_or_none(value.tolist())
+    return value
+
+
+def _check_count(n: int, limit: int, field: str) -> None:
+    if n > limit:
+        raise PayloadTooLargeError(f"point cloud has {n} points; the limit is {limit}", field)
+
+
+def _points_from_json(body: bytes, limit: int) -> np.ndarray:
+    try:
+        data = json.loads(body)
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise BadInputError(f"body is not valid JSON: {exc}", "body") from None
+    field = "body"
+    if isinstance(data, dict):
+        extra = sorted(set(data) - {"points"})
+        if extra:
+            raise BadInputError(f"unknown field {extra[0]!r}; expected {{'points': [[x, y, z], ...]}}",
+                                f"body.{extra[0]}")
+        if "points" not in data:
+            raise BadInputError("field required: points", "body.points")
+        data, field = data["points"], "body.points"
+    if not isinstance(data, list):
+        raise BadInputError(f"points must be a list of [x, y, z] triples, got {type(data).__name__}", field)
+    _check_count(len(data), limit, field)
+    for i, p in enumerate(data):
+        if (not isinstance(p, list) or len(p) != 3
+                or not all(type(v) in (int, float) and math.isfinite(v) for v in p)):
+            raise BadInputError(f"points[{i}] must be [x, y, z] with 3 finite numbers, got {p!r}"[:200],
+                                f"{field}.{i}")
+    return np.asarray(data, dtype=np.float64).reshape(-1, 3)
+
+
+def _points_from_binary(body: bytes, limit: int) -> np.ndarray:
+    if len(body) % 12:
+        raise BadInputError(f"binary body of {len(body)} bytes is not a whole number of float32 x, y, z "
+                            "triples (12 bytes each)", "body")
+    _check_count(len(body) // 12, limit, "body")
+    pts = np.frombuffer(body, dtype="<f4").astype(np.float64).reshape(-1, 3)
+    if not np.isfinite(pts).all():
+        raise BadInputError("binary point cloud holds NaN or infinite coordinates", "body")
+    return pts
+
+
+async def _points_from_upload(request: Request, limit: int) -> np.ndarray:
+    from graspprim.features.cloud_io import load_cloud
+    from graspprim.features.errors import CloudError
+
+    try:
+        form = await request.form(max_files=1, max_fields=4)
+    except Exception as exc:  # noqa: BLE001 - python-multipart raises several types for malformed bodies
+        raise BadInputError(f"malformed multipart body: {exc}", "body") from None
+    upload = form.get("cloud")
+    if upload is None or isinstance(upload, str) or not hasattr(upload, "read"):
+        raise BadInputError("multipart body needs a file field 'cloud' (.ply, .pcd or .npy)", "body.cloud")
+    filename = Path(upload.filename or "cloud").name
+    suffix = Path(filename).suffix.lower()
+    if suffix not in _UPLOAD_SUFFIXES:
+        raise BadInputError(f"cloud file {filename!r} has suffix {suffix!r}; expected one of "
+                            f"{list(_UPLOAD_SUFFIXES)}", "body.cloud")
+    data = await upload.read()
+    with tempfile.TemporaryDirectory(prefix="graspprim-upload-") as tmp:
+        path = Path(tmp) / f"cloud{suffix}"
+        path.write_bytes(data)
+        try:
+            pts = await anyio.to_thread.run_sync(load_cloud, path)
+        except CloudError as exc:
+            raise BadInputError(str(exc).replace(str(path), filename), "body.cloud") from None
+    _check_count(len(pts), limit, "body.cloud")
+    return pts
+
+
+def _select(points: np.ndarray) -> dict:
+    from graspprim.features.errors import FeaturesError
+    from graspprim.features.selection import select_grasps
+
+    try:
+        result = select_grasps(points)
+    except FeaturesError as exc:
+        raise BadInputError(str(exc), "body") from None
+    except (ValueError, ArithmeticError, IndexError, np.linalg.LinAlgError, RuntimeError) as exc:
+        # Degenerate clouds (all points on a line, ...) can break the geometry: the input is the cause.
+        log.info("grasp selection failed on a %d-point cloud: %s", len(points), exc)
+        raise BadInputError(f"no grasp could be computed from this cloud ({type(exc).__name__}: {exc})"[:500],
+                            "body") from None
+    out = finite_or_none(result.to_json_dict())
+    best = out["candidates"][0] if out["candidates"] else None
+    return {"n_points": int(len(points)), "primitive": best["primitive"] if best else None,
+            "candidates": out["candidates"]}
+
+
+@router.post("/grasp", response_model=GraspResponse, summary="Ranked grasp candidates from a point cloud",
+             openapi_extra=_OPENAPI_BODY, responses=error_responses(413, 422))
+async def grasp(request: Request, state: StateDep) -> dict:
+    """Segment the object, build its box frame and width profiles, score every slice with s, c and h, and
+    return the feasible candidates best first with the primitive of the best one (paper 004, Sec. IV)."""
+    limit = state.settings.max_points
+    ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if ctype == "multipart/form-data":
+        points = await _points_from_upload(request, limit)
+    else:
+        body = await request.body()
+        if ctype in ("application/octet-stream", "application/x-float32"):
+            points = _points_from_binary(body, limit)
+        elif ctype in ("application/json", ""):
+            points = _points_from_json(body, limit)
+        else:
+            raise BadInputError(f"unsupported content type {ctype!r}; send application/json, "
+                                "application/octet-stream or multipart/form-data", "header.content-type")
+    async with state.limiter():
+        return await anyio.to_thread.run_sync(_select, points)

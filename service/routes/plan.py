@@ -1,0 +1,96 @@
+"""``GET /v1/plan`` and one ``POST /v1/plan/<planner>`` route per registered geometric planner.
+
+Each route's body is the planner's parameter dataclass as JSON (every field optional; the defaults are the
+papers' settings). The dataclass validates ranges and raises ``PlannerParamsError`` naming the field, which
+becomes a 422 with ``field: body.<name>``. Planners are CPU-bound (some take ~1 s) and run in a worker thread,
+at most ``planner_concurrency`` at a time.
+"""
+
+import dataclasses
+import logging
+import typing
+from typing import Any
+
+import anyio
+from fastapi import APIRouter, Body
+from pydantic import ConfigDict, create_model
+
+from graspprim.service.deps import StateDep
+from graspprim.service.errors import BadInputError, ModelNotFoundError
+from graspprim.service.routes.grasp import finite_or_none
+from graspprim.service.schemas import PlannerList, PlanResponse, error_responses
+
+__all__ = ["build_router"]
+
+log = logging.getLogger(__name__)
+
+
+def _body_model(name: str, params_cls: type) -> type:
+    try:
+        hints = typing.get_type_hints(params_cls)
+    except Exception:  # noqa: BLE001 - unresolvable annotations: accept any JSON value, the dataclass checks
+        hints = {}
+    fields: dict[str, Any] = {}
+    for f in dataclasses.fields(params_cls):
+        default = f.default if f.default is not dataclasses.MISSING else None
+        fields[f.name] = (hints.get(f.name, Any) | None, default)
+    model_name = "".join(part.capitalize() for part in name.replace("_", "-").split("-")) + "PlanParams"
+    return create_model(model_name, __config__=ConfigDict(extra="forbid"), **fields)
+
+
+def _run(entry: Any, params: dict[str, Any]) -> dict:
+    from graspprim.planners.errors import PlannerError, PlannerParamsError
+
+    names = [f.name for f in dataclasses.fields(entry.params_cls)]
+    try:
+        grasp = entry.run(params)
+    except PlannerParamsError as exc:
+        msg = str(exc)
+        field = next((n for n in sorted(names, key=len, reverse=True) if msg.startswith(n) or f" {n} " in msg), None)
+        raise BadInputError(msg, f"body.{field}" if field else "body") from None
+    except PlannerError as exc:
+        raise BadInputError(str(exc), "body") from None
+    except (ValueError, ArithmeticError, IndexError, RuntimeError) as exc:
+        log.info("planner %s failed on %s: %s", entry.name, params, exc)
+        raise BadInputError(f"planner {entry.name} failed on these parameters ({type(exc).__name__}: {exc})"[:500],
+                            "body") from None
+    return finite_or_none(grasp.to_json_dict())
+
+
+def _route(entry: Any) -> Any:
+    Params = _body_model(entry.name, entry.params_cls)
+
+    async def plan(state: StateDep, params: Params | None = Body(None, examples=[{}])) -> dict:  # type: ignore[valid-type]  # noqa: E501
+        given = {} if params is None else params.model_dump(exclude_unset=True)
+        async with state.limiter():
+            return await anyio.to_thread.run_sync(_run, entry, given)
+
+    plan.__doc__ = (f"{entry.summary}\n\nBody: the planner's parameters (all optional; omitted fields keep the "
+                    "defaults). Returns the grasp: contacts and normals in the world frame, the hand pose, quality "
+                    "indices and planner extras.")
+    return plan
+
+
+def build_router() -> APIRouter:
+    """A router with ``GET /v1/plan`` and one POST route per planner of :func:`list_planners`."""
+    from graspprim.planners.registry import get_planner, list_planners
+
+    router = APIRouter(prefix="/v1/plan", tags=["plan"])
+    names = list_planners()
+    entries = [get_planner(n) for n in names]
+
+    @router.get("", response_model=PlannerList, summary="List the geometric planners")
+    async def planners() -> PlannerList:
+        """Names and one-line summaries of the planners of papers 000-003."""
+        return PlannerList(planners=[{"name": e.name, "summary": e.summary} for e in entries])
+
+    for entry in entries:
+        router.add_api_route(f"/{entry.name}", _route(entry), methods=["POST"], response_model=PlanResponse,
+                             summary=entry.summary or f"Run planner {entry.name}", name=f"plan_{entry.name}",
+                             responses=error_responses(413, 422))
+
+    @router.post("/{planner}", include_in_schema=False)
+    async def unknown(planner: str) -> None:
+        raise ModelNotFoundError(f"unknown planner {planner!r}; available planners: {names}", "path.planner")
+
+    return router

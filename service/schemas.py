@@ -1,0 +1,174 @@
+"""Request and response bodies (Pydantic), with the ranges, lengths and examples the OpenAPI schema shows."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+__all__ = ["Candidate", "ErrorResponse", "Group", "GraspResponse", "Health", "ModelList", "ModelSummary",
+           "PlanResponse", "PlannerList", "ReloadResponse", "StopBatchRequest", "StopBatchResponse", "StreamMessage",
+           "StopDecision", "GROUP_EXAMPLE", "error_responses"]
+
+Bit = Annotated[int, Field(ge=0, le=1, strict=True)]
+Bits = Annotated[list[Bit], Field(min_length=8, max_length=8)]
+GROUP_EXAMPLE = {"mode": 2, "tactile": [1, 1, 0, 0, 1, 0, 0, 0], "pressure": [1, 1, 1, 0, 0, 0, 0, 0],
+                 "angle_deg": 62.5}
+
+
+class Group(BaseModel):
+    """One data group {M, T, P, A} at a sampling moment."""
+
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [GROUP_EXAMPLE]})
+
+    mode: Annotated[int, Field(ge=1, le=3, strict=True)] | Literal["fingertip", "palm", "wrapping"] = Field(
+        description="Grasp primitive: 1 fingertip, 2 palm, 3 wrapping (or the name).")
+    tactile: Bits = Field(description="8 tactile switches, 0/1.")
+    pressure: Bits = Field(description="8 suction-cup pressure switches (1 = vacuum past -40 kPa), 0/1.")
+    angle_deg: float = Field(ge=0.0, le=180.0, allow_inf_nan=False, description="Drive-motor angle, degrees.")
+
+
+class StreamMessage(Group):
+    """One WebSocket message: a group plus an optional ``seq`` echoed in the reply."""
+
+    seq: Annotated[int, Field(strict=True)] | Annotated[str, Field(max_length=64)] | None = Field(
+        None, description="Echoed in the reply, to match replies to messages.")
+
+
+class StopDecision(BaseModel):
+    """Whether to stop closing now."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"stop": True, "p_hold": 0.93, "model": "dt", "version": "2026-12-13T05:40:00Z+3f2a9c1b7d0e"}]})
+
+    stop: bool = Field(description="Stop closing now (the model predicts a firm, delicate hold).")
+    p_hold: float = Field(ge=0.0, le=1.0, description="Probability that stopping now gives a firm, delicate hold.")
+    model: str
+    version: str
+
+
+class StopBatchRequest(BaseModel):
+    """Many groups at once."""
+
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
+        {"groups": [GROUP_EXAMPLE, {**GROUP_EXAMPLE, "angle_deg": 67.0}], "sequence": True}]})
+
+    groups: list[Group] = Field(min_length=1, max_length=10_000)
+    sequence: bool = Field(False, description="Treat the groups as consecutive groups of one execution, so "
+                                              "models with history see the earlier ones; else independent.")
+
+
+class StopBatchResponse(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"model": "dt", "version": "2026-12-13T05:40:00Z+3f2a9c1b7d0e", "decisions": [
+            {"stop": False, "p_hold": 0.02}, {"stop": True, "p_hold": 0.91}]}]})
+
+    model: str
+    version: str
+    decisions: list[dict[str, Any]] = Field(description="One `{stop, p_hold}` per group, in order.")
+
+
+class ErrorResponse(BaseModel):
+    """Every 4xx body."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"error": "tactile[3] must be 0 or 1, got 2", "field": "body.tactile.3"}]})
+
+    error: str
+    field: str | None = Field(None, description="Dotted location of the bad input, e.g. `body.tactile.3`.")
+    errors: list[dict[str, Any]] | None = Field(None, description="All validation errors, when more than one.")
+
+
+class Health(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"status": "ok", "models": 2, "default_stop_model": "dt", "errors": {}}]})
+
+    status: Literal["ok", "degraded"]
+    models: int
+    default_stop_model: str | None
+    errors: dict[str, str] = Field(description="Artifact folders that failed to load, with the reason.")
+
+
+class ModelSummary(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"name": "dt", "task": "stop", "model": "dt", "version": "2026-12-13T05:40:00Z+3f2a9c1b7d0e",
+         "history": 8, "compiled": True, "created_at": "2026-12-13T05:40:00Z"}]})
+
+    name: str
+    task: str
+    model: str | None
+    version: str
+    history: int
+    compiled: bool
+    created_at: str | None
+
+
+class ModelList(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"models": [{"name": "dt", "task": "stop", "model": "dt", "version": "2026-12-13T05:40:00Z+3f2a9c1b7d0e",
+                     "history": 8, "compiled": True, "created_at": "2026-12-13T05:40:00Z"}],
+         "default_stop_model": "dt"}]})
+
+    models: list[ModelSummary]
+    default_stop_model: str | None
+
+
+class ReloadResponse(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"name": "dt", "version": "2026-12-13T06:10:00Z+aa01bb02cc03",
+         "previous_version": "2026-12-13T05:40:00Z+3f2a9c1b7d0e"}]})
+
+    name: str
+    version: str
+    previous_version: str | None
+
+
+class Candidate(BaseModel):
+    position: list[float]
+    approach: list[float]
+    width: float | None
+    thickness: float | None
+    smoothness: float | None
+    curvature: float | None
+    relative_position: float | None
+    score: float | None
+    primitive: str | None
+
+
+class GraspResponse(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"n_points": 2048, "primitive": "palm", "candidates": [
+            {"position": [0.0, 0.0, 0.03], "approach": [0.0, 0.0, -1.0], "width": 0.04, "thickness": 0.05,
+             "smoothness": 0.9, "curvature": 0.8, "relative_position": 0.5, "score": 0.74, "primitive": "palm"}]}]})
+
+    n_points: int
+    primitive: str | None = Field(description="Primitive of the best candidate (null when none is feasible).")
+    candidates: list[Candidate] = Field(description="Feasible candidates, best first.")
+
+
+class PlanResponse(BaseModel):
+    """The planner's grasp (``Grasp.to_json_dict()``): contacts, normals, hand pose, quality, extras."""
+
+    model_config = ConfigDict(extra="allow", json_schema_extra={"examples": [
+        {"planner": "flat-object", "contacts_world": [[-0.018, 0.0, 0.0015], [0.062, 0.0, -0.0015]],
+         "normals_world": [[0.0, 0.0, -1.0], [-0.518, 0.0, 0.855]],
+         "T_hand_to_world": [[1, 0, 0, 0.022], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]],
+         "quality": {}, "extra": {}}]})
+
+    planner: str
+
+
+class PlannerList(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [
+        {"planners": [{"name": "flat-object", "summary": "Lateral grasp of a flat object (paper 001)."}]}]})
+
+    planners: list[dict[str, str]]
+
+
+_ERROR_TEXT = {400: "Malformed request", 401: "Missing or wrong API key", 404: "Unknown model or route",
+               413: "Body or point cloud above the configured limit", 422: "A field failed validation"}
+
+
+def error_responses(*codes: int) -> dict[int | str, dict[str, Any]]:
+    """OpenAPI ``responses`` entries for the given 4xx codes, all with :class:`ErrorResponse` bodies."""
+    return {code: {"model": ErrorResponse, "description": _ERROR_TEXT[code]} for code in codes}

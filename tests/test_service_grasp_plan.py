@@ -1,0 +1,105 @@
+"""POST /v1/grasp (JSON, float32 binary, PLY/npy upload) and POST /v1/plan/<planner>."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+
+from graspprim.features.synthetic import box_surface, with_table
+from graspprim.service.app import create_app
+from graspprim.service.config import Settings
+from graspprim.service.testing import cached_artifacts
+
+
+@pytest.fixture(scope="module")
+def client():
+    with TestClient(create_app(Settings(models_dir=cached_artifacts(), max_points=5000))) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def cloud() -> np.ndarray:
+    rng = np.random.default_rng(2345)
+    return with_table(box_surface((0.04, 0.06, 0.08), 1500, rng)[0], 800, rng)
+
+
+def test_grasp_three_body_types_agree(client, cloud) -> None:
+    pts32 = cloud.astype(np.float32)
+    a = client.post("/v1/grasp", json={"points": pts32.astype(np.float64).tolist()})
+    assert a.status_code == 200, a.text
+    body = a.json()
+    assert body["n_points"] == len(cloud) and body["candidates"]
+    assert body["primitive"] == body["candidates"][0]["primitive"] in ("fingertip", "palm", "wrapping")
+    scores = [c["score"] for c in body["candidates"]]
+    assert scores == sorted(scores, reverse=True)
+    b = client.post("/v1/grasp", content=pts32.astype("<f4").tobytes(),
+                    headers={"content-type": "application/octet-stream"})
+    assert b.json() == body
+    buf = io.BytesIO()
+    np.save(buf, pts32.astype(np.float64))
+    c = client.post("/v1/grasp", files={"cloud": ("scan.npy", buf.getvalue(), "application/octet-stream")})
+    assert c.json() == body
+
+
+def test_grasp_ply_upload(client, cloud, tmp_path) -> None:
+    from graspprim.features.cloud_io import save_cloud
+
+    path = save_cloud(tmp_path / "scan.ply", cloud)
+    r = client.post("/v1/grasp", files={"cloud": ("scan.ply", path.read_bytes(), "application/octet-stream")})
+    assert r.status_code == 200 and r.json()["candidates"]
+
+
+@pytest.mark.parametrize(("kwargs", "status", "field"), [
+    ({"json": {"points": [[0, 0, 0]] * 10}}, 422, "body"),
+    ({"json": {"points": [[0, 0]] * 60}}, 422, "body.points.0"),
+    ({"json": {"points": [[0, 0, "a"]]}}, 422, "body.points.0"),
+    ({"json": {"pts": []}}, 422, "body.pts"),
+    ({"json": {"points": [[0.0, 0.0, 0.0]] * 6000}}, 413, "body.points"),
+    ({"content": b"\x00" * 13, "headers": {"content-type": "application/octet-stream"}}, 422, "body"),
+    ({"content": np.full(300, np.nan, "<f4").tobytes(), "headers": {"content-type": "application/octet-stream"}},
+     422, "body"),
+    ({"content": b"abc", "headers": {"content-type": "text/csv"}}, 422, "header.content-type"),
+    ({"files": {"cloud": ("x.exe", b"MZ", "application/octet-stream")}}, 422, "body.cloud"),
+    ({"files": {"cloud": ("x.ply", b"ply\ngarbage", "application/octet-stream")}}, 422, "body.cloud"),
+    ({"files": {"other": ("x.ply", b"ply", "application/octet-stream")}}, 422, "body.cloud"),
+])
+def test_grasp_bad_input(client, kwargs, status, field) -> None:
+    r = client.post("/v1/grasp", **kwargs)
+    assert r.status_code == status, r.text
+    assert r.json()["field"] == field and r.json()["error"]
+    assert "/tmp" not in r.json()["error"]  # temporary upload paths do not leak
+
+
+def test_degenerate_cloud_is_4xx(client) -> None:
+    r = client.post("/v1/grasp", json={"points": [[0.0, 0.0, 0.0]] * 100})
+    assert 400 <= r.status_code < 500
+
+
+def test_planners(client) -> None:
+    listed = client.get("/v1/plan").json()["planners"]
+    names = [p["name"] for p in listed]
+    assert {"flat-object", "stability-ga", "three-finger", "floating-visual"} <= set(names)
+    r = client.post("/v1/plan/flat-object", json={"height": 0.004})
+    assert r.status_code == 200 and r.json()["planner"] == "flat-object" and r.json()["contacts_world"]
+    r = client.post("/v1/plan/stability-ga", json={"population": 20, "generations": 10})
+    assert r.status_code == 200 and r.json()["planner"] == "stability-ga"
+    assert client.post("/v1/plan/flat-object").status_code == 200  # every field optional
+
+
+@pytest.mark.parametrize(("planner", "body", "field"), [
+    ("flat-object", {"height": -1}, "body.height"),
+    ("flat-object", {"height": "tall"}, "body.height"),
+    ("flat-object", {"nope": 1}, "body.nope"),
+    ("stability-ga", {"contacts": 0}, "body.contacts"),
+])
+def test_planner_bad_params(client, planner, body, field) -> None:
+    r = client.post(f"/v1/plan/{planner}", json=body)
+    assert r.status_code == 422 and r.json()["field"] == field, r.text
+
+
+def test_unknown_planner(client) -> None:
+    r = client.post("/v1/plan/antipodal", json={})
+    assert r.status_code == 404 and "flat-object" in r.json()["error"]
