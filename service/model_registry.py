@@ -14,7 +14,7 @@ import threading
 from pathlib import Path
 
 from graspprim.service.errors import BadInputError, ModelNotFoundError, WrongTaskError
-from graspprim.service.predictor import LoadedModel, load_model
+from graspprim.service.predictor import DECISION_TASKS, LoadedModel, load_model
 
 __all__ = ["NAME_PATTERN", "ModelRegistry"]
 
@@ -88,7 +88,7 @@ class ModelRegistry:
     def default_stop_name(self) -> str | None:
         """The first ``stop`` model in name order (the default of ``/v1/stop``)."""
         for name in sorted(self._models):
-            if self._models[name].task == "stop":
+            if self._models[name].task in DECISION_TASKS:
                 return name
         return None
 
@@ -105,9 +105,9 @@ class ModelRegistry:
                 raise ModelNotFoundError(f"no stop model loaded from {self.root}; loaded: {sorted(self._models)}",
                                          "query.model")
         model = self.get(name, "query.model")
-        if model.task != "stop":
-            raise WrongTaskError(f"model {name!r} has task {model.task!r}; the stop routes need a 'stop' model",
-                                 "query.model")
+        if model.task not in DECISION_TASKS:
+            raise WrongTaskError(f"model {name!r} has task {model.task!r}; the stop routes need a model with task "
+                                 f"{' or '.join(map(repr, DECISION_TASKS))}", "query.model")
         return model
 
     # -- reload ----------------------------------------------------------------------------------------------

@@ -103,6 +103,8 @@ class LoadedModel:
         return proba[:, classes.index(1)] if 1 in classes else proba[:, -1]
 
     def _threshold(self) -> float:
+        if self.task == "hold":  # P(hold) >= the tau tuned in training (graspprim train --target hold)
+            return float(self.card["decision_threshold"])
         return float(getattr(self.estimator, "threshold", 0.5))
 
     def decide(self, g: GroupValues, history: History | None = None) -> tuple[bool, float]:
@@ -111,7 +113,7 @@ class LoadedModel:
             label, p = self.compiled.decide(*g)
             if history is not None and self.history:
                 history.push(encode_current(*g))
-            return bool(label == 1), p
+            return self._compiled_stop(label, p), p
         current = encode_current(*g)
         row = history.row(current, self.history) if history is not None else History().row(current, self.history)
         if history is not None:
@@ -121,13 +123,17 @@ class LoadedModel:
 
     def _stop_of(self, p: float) -> bool:
         t = self._threshold()
-        # sklearn's predict is argmax of predict_proba (ties go to class 0); TemporalClassifier uses p >= threshold.
-        return p >= t if hasattr(self.estimator, "threshold") else p > t
+        # sklearn's predict is argmax of predict_proba (ties go to class 0); TemporalClassifier and hold models
+        # use p >= threshold.
+        return p >= t if (self.task == "hold" or hasattr(self.estimator, "threshold")) else p > t
+
+    def _compiled_stop(self, label: int, p: float) -> bool:
+        return p >= self._threshold() if self.task == "hold" else bool(label == 1)
 
     def decide_many(self, groups: list[GroupValues], sequence: bool) -> list[tuple[bool, float]]:
         """Decisions for many groups: independent (no history) or, with ``sequence``, one execution in order."""
         if self.compiled is not None:
-            return [(bool(lab == 1), p) for lab, p in (self.compiled.decide(*g) for g in groups)]
+            return [(self._compiled_stop(lab, p), p) for lab, p in (self.compiled.decide(*g) for g in groups)]
         hist = History()
         rows = []
         for g in groups:
@@ -147,6 +153,9 @@ class LoadedModel:
             proba = est.predict_proba(row)[0]
         classes = list(getattr(est, "classes_", [0, 1]))
         return bool(label == 1), float(proba[classes.index(1)] if 1 in classes else proba[-1])
+
+
+DECISION_TASKS = ("stop", "hold")  # models whose output is a stop decision (a hold model with its tau)
 
 
 def _sha256_prefix(path: Path) -> str:
@@ -169,7 +178,7 @@ def load_model(name: str, folder: Path) -> LoadedModel:
     estimator, card = load_artifact(folder)
     version = f"{card.get('created_at', 'unknown')}+{_sha256_prefix(folder / MODEL_NAME)}"
     model = LoadedModel(name=name, folder=folder, version=version, card=card, estimator=estimator)
-    if card.get("task") == "stop":
+    if card.get("task") in DECISION_TASKS:
         n_features = int(getattr(estimator, "n_features_in_", 20))
         model.n_features = n_features
         try:

@@ -233,7 +233,7 @@ class GraspEnv:
         """Snapshot of the physics (``mj_getState``, ~2 us), the suction state and the commands."""
         state = np.empty(self._state_size)
         mujoco.mj_getState(self.model, self.data, state, _STATE_SPEC)
-        return Snapshot(state, self._cups.vacuum_kpa.copy(), self._wrist_target.copy(), self._motor_cmd_deg)
+        return Snapshot(state, self._cups.vacuum_kpa, self._wrist_target.copy(), self._motor_cmd_deg)
 
     def restore_state(self, snap: Snapshot) -> None:
         """Return to a :meth:`save_state` snapshot.
@@ -265,7 +265,7 @@ class GraspEnv:
             squeeze_force_n=self.probe.squeeze_force(),
             deform_rate=self.probe.deform_rate(),
             touch_n=touch,
-            vacuum_kpa=self._cups.vacuum_kpa.copy(),
+            vacuum_kpa=self._cups.vacuum_kpa,
         )
 
     @property

@@ -63,10 +63,10 @@ class ContactProbe:
         _, lx, ly, lz, _, rx, ry, rz = self.data.sensordata[self.finger_block].tolist()
         return 0.5 * (math.sqrt(lx * lx + ly * ly + lz * lz) + math.sqrt(rx * rx + ry * ry + rz * rz))
 
-    def covered_pads(self, cfg: SensorConfig) -> np.ndarray:
-        """(8,) bool: cups sealed by the object (see :func:`pad_coverage`)."""
+    def covered_pads(self, cfg: SensorConfig) -> list[bool]:
+        """8 bools: the cups sealed by the object (see :func:`pad_coverage`)."""
         d = self.data
-        covered = np.zeros(len(PAD_NAMES), dtype=bool)
+        covered = [False] * len(PAD_NAMES)
         if not d.sensordata[self.pad_found].any():  # no pad touches the object: the common case
             return covered
         block = d.sensordata[self.pad_block].reshape(len(PAD_NAMES), PAD_CONTACT_DIM)  # found, force, centroid

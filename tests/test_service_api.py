@@ -257,3 +257,29 @@ def test_settings_default_to_loopback(models_dir) -> None:
     assert s.host == "127.0.0.1" and s.api_key is None and s.cors_origins == []
     with pytest.raises(ValueError, match="not a folder"):
         Settings(models_dir=models_dir / "missing")
+
+
+def test_hold_model_stops_at_its_tuned_threshold(tmp_path, models_dir) -> None:
+    """A ``--target hold`` artifact is a stop model whose decision is P(hold) >= the card's tau."""
+    import json
+    import shutil
+
+    from fastapi.testclient import TestClient
+
+    from graspprim.service.app import create_app
+    from graspprim.service.config import Settings
+    from graspprim.service.testing import sample_groups
+
+    folder = tmp_path / "models"
+    shutil.copytree(models_dir / "dt", folder / "hold_dt")
+    card_path = folder / "hold_dt" / "model_card.json"
+    card = json.loads(card_path.read_text())
+    card.update(task="hold", decision_threshold=0.9)
+    card_path.write_text(json.dumps(card))
+    with TestClient(create_app(Settings(models_dir=folder))) as client:
+        assert client.get("/v1/health").json()["default_stop_model"] == "hold_dt"
+        decisions = [client.post("/v1/stop", json=g).json() for g in sample_groups(60)]
+    assert decisions and all(d["stop"] == (d["p_hold"] >= 0.9) for d in decisions)
+    # Groups a 0.5 threshold would stop on are held back by the tuned tau; confident ones still stop.
+    assert any(0.5 < d["p_hold"] < 0.9 and not d["stop"] for d in decisions)
+    assert any(d["stop"] for d in decisions)
