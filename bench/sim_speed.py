@@ -25,36 +25,37 @@ from graspprim.sim_collect.env import GraspEnv  # noqa: E402
 SCENES = (("rigid", "apple", "wrapping"), ("cup", "paper_cup_70", "wrapping"))
 
 
-def _env_run(env: GraspEnv, sim_seconds: float) -> tuple[float, int]:
-    """Closing executions through GraspEnv.step until ``sim_seconds`` of closing have run."""
-    steps = 0
-    t_wall = 0.0
-    while steps * env.model.opt.timestep < sim_seconds:
+def _env_run(env: GraspEnv, sim_seconds: float) -> list[tuple[float, int]]:
+    """Closing executions through GraspEnv.step until ``sim_seconds`` of closing have run.
+
+    Returns:
+        (wall time, physics steps) of each closing execution.
+    """
+    runs = []
+    while sum(n for _, n in runs) * env.model.opt.timestep < sim_seconds:
         env.reset()
         t0 = time.perf_counter()
         frames = env.close_to(180.0)
-        t_wall += time.perf_counter() - t0
-        steps += len(frames) * env.substeps
-    return t_wall, steps
+        runs.append((time.perf_counter() - t0, len(frames) * env.substeps))
+    return runs
 
 
-def _bare_run(env: GraspEnv, sim_seconds: float) -> tuple[float, int]:
+def _bare_run(env: GraspEnv, sim_seconds: float) -> list[tuple[float, int]]:
     """The same closing motions replayed as bare mj_step calls (motor ramp set in Python per frame)."""
     m, d = env.model, env.data
     rate = env.hand.motor_speed_deg_s * env.frame_dt
-    steps = 0
-    t_wall = 0.0
-    while steps * m.opt.timestep < sim_seconds:
+    runs = []
+    while sum(n for _, n in runs) * m.opt.timestep < sim_seconds:
         env.reset()
-        cmd = 0.0
+        cmd, steps = 0.0, 0
         t0 = time.perf_counter()
         while cmd < 180.0:
             cmd = min(180.0, cmd + rate)
             d.ctrl[env._act_motor] = cmd * 3.141592653589793 / 180.0
             mujoco.mj_step(m, d, nstep=env.substeps)
             steps += env.substeps
-        t_wall += time.perf_counter() - t0
-    return t_wall, steps
+        runs.append((time.perf_counter() - t0, steps))
+    return runs
 
 
 def main() -> None:
@@ -69,26 +70,35 @@ def main() -> None:
         env = GraspEnv(find_object(catalog, name), primitive, seed=0)
         _env_run(env, 0.5)  # warm-up
         # Alternate short rounds of both loops so that load from other processes hits both alike.
-        bare_wall = bare_steps = env_wall = env_steps = 0
+        bare, envr = [], []
         for _ in range(args.rounds):
-            w, n = _bare_run(env, args.seconds / args.rounds)
-            bare_wall, bare_steps = bare_wall + w, bare_steps + n
-            w, n = _env_run(env, args.seconds / args.rounds)
-            env_wall, env_steps = env_wall + w, env_steps + n
+            bare += _bare_run(env, args.seconds / args.rounds)
+            envr += _env_run(env, args.seconds / args.rounds)
         dt = env.model.opt.timestep
+
+        def rate(runs: list[tuple[float, int]]) -> tuple[float, float]:
+            """Steps/s over all runs, and of the fastest run (timeit's estimate: noise only adds time)."""
+            total = sum(n for _, n in runs) / sum(w for w, _ in runs)
+            best = max(n / w for w, n in runs)
+            return total, best
+
+        (bare_all, bare_best), (env_all, env_best) = rate(bare), rate(envr)
         row = {
-            "scene": label, "object": name, "timestep_s": dt,
-            "bare_steps_per_s": bare_steps / bare_wall, "env_steps_per_s": env_steps / env_wall,
-            "bare_realtime_factor": bare_steps * dt / bare_wall, "env_realtime_factor": env_steps * dt / env_wall,
+            "scene": label, "object": name, "timestep_s": dt, "closings": [len(bare), len(envr)],
+            "bare_steps_per_s": bare_all, "env_steps_per_s": env_all,
+            "bare_realtime_factor": bare_all * dt, "env_realtime_factor": env_all * dt,
+            "overhead_pct": 100.0 * (bare_all / env_all - 1.0),
+            "best_bare_steps_per_s": bare_best, "best_env_steps_per_s": env_best,
+            "overhead_pct_best_runs": 100.0 * (bare_best / env_best - 1.0),
         }
-        row["overhead_pct"] = 100.0 * (row["bare_steps_per_s"] / row["env_steps_per_s"] - 1.0)
         rows.append(row)
-    header = f"{'scene':<6} {'object':<14} {'bare steps/s':>13} {'env steps/s':>12} {'env RTF':>8} {'overhead':>9}"
+    header = (f"{'scene':<6} {'object':<14} {'bare steps/s':>13} {'env steps/s':>12} {'env RTF':>8} {'overhead':>9} "
+              f"{'overhead (best runs)':>21}")
     print(header)
     print("-" * len(header))
     for r in rows:
         print(f"{r['scene']:<6} {r['object']:<14} {r['bare_steps_per_s']:>13,.0f} {r['env_steps_per_s']:>12,.0f} "
-              f"{r['env_realtime_factor']:>7.1f}x {r['overhead_pct']:>8.1f}%")
+              f"{r['env_realtime_factor']:>7.1f}x {r['overhead_pct']:>8.1f}% {r['overhead_pct_best_runs']:>20.1f}%")
     args.out.mkdir(parents=True, exist_ok=True)
     result = {"benchmark": "sim_speed", "machine": platform.processor() or platform.machine(),
               "mujoco": mujoco.__version__, "targets": {"overhead_pct_max": 15, "rigid_rtf_min": 50, "cup_rtf_min": 4},

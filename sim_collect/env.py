@@ -144,6 +144,7 @@ class GraspEnv:
         self.frame_dt = substeps * timestep
         self.suction = suction
         self.pose: GraspPose = plan_grasp(spec, primitive, self.hand)
+        self._code = self.pose.code
         self.options = SceneOptions(
             timestep=timestep, friction_scale=self.rand.friction_scale, mass_scale=self.rand.mass_scale,
             object_xy=self.rand.object_offset_xy, object_yaw_deg=self.rand.object_yaw_deg,
@@ -255,7 +256,7 @@ class GraspEnv:
         # The encoder reads 0..180 deg; the servo can overshoot its limits by a hair.
         a_deg = min(max(math.degrees(d.qpos[self._motor_qadr]), 0.0), MOTOR_ANGLE_MAX_DEG)
         return Observation(
-            M=self.pose.code,
+            M=self._code,
             T=(touch >= self._thresholds).view(np.uint8),
             P=self._cups.bits(),
             A_deg=a_deg,
