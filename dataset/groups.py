@@ -15,9 +15,7 @@ import numpy as np
 import pandas as pd
 
 from graspprim.dataset.errors import DatasetFormatError
-from graspprim.dataset.schema import STATE_NAMES
-
-OUTCOME_HOLD = 1
+from graspprim.dataset.schema import OUTCOME_HOLD, STATE_NAMES
 
 __all__ = ["GROUP_KEY_COLUMNS", "groups_view"]
 

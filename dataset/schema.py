@@ -20,6 +20,9 @@ __all__ = [
     "FEATURES",
     "GEOMETRY_KEYS",
     "N_ANGLE_BINS",
+    "OUTCOME_CRUSH",
+    "OUTCOME_DROP",
+    "OUTCOME_HOLD",
     "OUTCOME_NAMES",
     "STATE_NAMES",
     "EpisodeRecord",
@@ -30,7 +33,9 @@ TACTILE_NAMES = [f"T{i}" for i in range(8)]
 SUCTION_NAMES = [f"P{i}" for i in range(8)]
 STATE_NAMES = ["M", *TACTILE_NAMES, *SUCTION_NAMES, "A_deg"]
 N_ANGLE_BINS = 36  # 5° bins over 0–180°
-OUTCOME_NAMES = {0: "drop/slip", 1: "hold", 2: "crush"}
+# label.outcome: what stopping at a moment gives. "drop" covers slip (> 5 mm relative to the fingertips).
+OUTCOME_DROP, OUTCOME_HOLD, OUTCOME_CRUSH = 0, 1, 2
+OUTCOME_NAMES = {OUTCOME_DROP: "drop", OUTCOME_HOLD: "hold", OUTCOME_CRUSH: "crush"}
 GEOMETRY_KEYS = ("width", "thickness", "smoothness", "curvature", "relative_position", "height")
 REQUIRED_META_KEYS = ("object", "category", "primitive", "seed", "draw")
 

@@ -24,6 +24,8 @@ import numpy.typing as npt
 import pandas as pd
 from sklearn.metrics import roc_auc_score
 
+from graspprim.dataset.schema import OUTCOME_NAMES
+
 __all__ = ["METRIC_NAMES", "OUTCOME_NAMES", "PAPER_TABLE_III", "ConfusionTable", "binary_metrics",
            "first_stop_outcomes", "outcome_rates"]
 
@@ -177,8 +179,7 @@ def binary_metrics(y_true: npt.ArrayLike, y_pred: npt.ArrayLike,
     return {k: (float(v) if not math.isnan(v) else float("nan")) for k, v in out.items()}
 
 
-OUTCOME_NAMES = {0: "drop", 1: "hold", 2: "crush"}
-"""``label.outcome`` codes: what stopping at a moment gives (0 drop/slip, 1 hold, 2 crush)."""
+
 
 
 def first_stop_outcomes(groups: pd.DataFrame, stop_pred: npt.ArrayLike) -> pd.DataFrame:

@@ -12,10 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from graspprim.dataset.schema import OUTCOME_CRUSH, OUTCOME_DROP, OUTCOME_HOLD, OUTCOME_NAMES
 from graspprim.sim_collect.env import GraspEnv
 
-OUTCOME_DROP, OUTCOME_HOLD, OUTCOME_CRUSH = 0, 1, 2
-OUTCOME_NAMES = ("drop", "hold", "crush")
+__all__ = ("OUTCOME_CRUSH", "OUTCOME_DROP", "OUTCOME_HOLD", "HoldResult", "HoldTrial", "try_hold")
+
 CUP_CRUSH_DEFORM_RATE = 1.1
 
 
