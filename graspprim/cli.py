@@ -29,6 +29,7 @@ def _register() -> None:
     from graspprim.planners import cli as planners_cli
     from graspprim.service import cli as service_cli
     from graspprim.sim_collect import cli as sim_cli
+    from graspprim.sim_collect import execute_cli
 
     app.command("grasp", help=sim_cli.grasp.__doc__)(sim_cli.grasp)
     app.command("collect", help=sim_cli.collect.__doc__)(sim_cli.collect)
@@ -36,6 +37,7 @@ def _register() -> None:
     app.command("train", help=models_cli.train.__doc__)(models_cli.train)
     app.command("report", help=report_cli.report.__doc__)(report_cli.report)
     app.command("serve", help=service_cli.serve.__doc__)(service_cli.serve)
+    app.command("execute", help=execute_cli.execute.__doc__)(execute_cli.execute)
     app.command("demo", help=sim_cli.demo.__doc__)(sim_cli.demo)
     app.add_typer(dataset_cli.app, name="dataset", help="Inspect a collected dataset (info).")
     app.add_typer(planners_cli.app, name="plan", help="Run a geometric planner of papers 000-003 (--json).")
