@@ -50,36 +50,14 @@ class RawWebSocket:
         masked = bytes(b ^ m[i & 3] for i, b in enumerate(payload))
         self.sock.sendall(header + m + masked)
 
-    def _need(self, k: int) -> None:
-        while len(self.buf) < k:
+    def recv(self) -> str:
+        """Block until one complete text frame has arrived (answering pings on the way)."""
+        while (text := self._frame()) is None:
             chunk = self.sock.recv(65536)
             if not chunk:
                 raise ConnectionError("connection closed")
             self.buf += chunk
-
-    def recv(self) -> str:
-        while True:
-            self._need(2)
-            b0, b1 = self.buf[0], self.buf[1]
-            n, off = b1 & 0x7F, 2
-            if n == 126:
-                self._need(4)
-                n, off = struct.unpack("!H", self.buf[2:4])[0], 4
-            elif n == 127:
-                self._need(10)
-                n, off = struct.unpack("!Q", self.buf[2:10])[0], 10
-            self._need(off + n)
-            payload = bytes(self.buf[off:off + n])
-            del self.buf[:off + n]
-            opcode = b0 & 0x0F
-            if opcode == 0x1:
-                return payload.decode()
-            if opcode == 0x8:
-                raise ConnectionError("server closed the stream")
-            if opcode == 0x9:  # ping -> pong
-                m = self.mask
-                self.sock.sendall(struct.pack("!BB", 0x8A, 0x80 | len(payload)) + m
-                                  + bytes(b ^ m[i & 3] for i, b in enumerate(payload)))
+        return text
 
     def fileno(self) -> int:
         return self.sock.fileno()

@@ -20,6 +20,7 @@ from graspprim.models.errors import DatasetColumnsError, ModelsError
 from graspprim.models.features import design_matrix
 from graspprim.models.metrics import first_stop_outcomes, outcome_rates
 from graspprim.models.registry import make_estimator
+from graspprim.tests.helpers import NoProbaClassifier
 
 OBJECTS = [("cup_a", "cup", True), ("cup_b", "cup", True), ("apple", "fruit", False), ("pen", "slender", False),
            ("book", "flat", False), ("bottle", "container", False)]
@@ -142,21 +143,12 @@ def test_cross_val_predict_fills_every_row_out_of_fold(groups):
         assert np.all(oof.fold[test] == k)
 
 
-class _NoProba:
-    """A classifier without predict_proba."""
-
-    def fit(self, X, y):
-        self.tree = DecisionTreeClassifier(random_state=0).fit(X, y)
-        return self
-
-    def predict(self, X):
-        return self.tree.predict(X)
 
 
 def test_models_without_probabilities_have_no_scores(groups):
     """No predict_proba: hard decisions only, y_score is None."""
     X, y, _ = design_matrix(groups, history=0)
-    oof = cross_val_predict("plain", _NoProba, X, y, episode_folds(groups, 3, 0), "grouped_kfold")
+    oof = cross_val_predict("plain", NoProbaClassifier, X, y, episode_folds(groups, 3, 0), "grouped_kfold")
     assert oof.y_score is None and (oof.y_pred >= 0).all()
 
 

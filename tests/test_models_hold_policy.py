@@ -18,6 +18,7 @@ from graspprim.models.hold_policy import (
     tune_tau,
 )
 from graspprim.models.metrics import first_stop_outcomes, outcome_rates
+from graspprim.tests.helpers import NoProbaClassifier
 from graspprim.tests.test_models_cv import synthetic_groups
 
 
@@ -134,17 +135,10 @@ def test_cross_val_hold_tunes_each_fold_on_its_training_set(groups):
         assert np.array_equal(oof.y_pred_tuned[test], (oof.y_score[test] >= oof.thresholds[k]).astype(int))
 
 
-class _NoProba:
-    def fit(self, X, y):
-        self.tree = DecisionTreeClassifier(random_state=0).fit(X, y)
-        return self
-
-    def predict(self, X):
-        return self.tree.predict(X)
 
 
 def test_models_without_probabilities_are_refused(groups):
     """The policy needs P(hold); a hard-decision model is an error that says so."""
     X = hold_target(groups)[:, None].astype(float)
     with pytest.raises(ModelsError, match="predict_proba"):
-        cross_val_hold("plain", _NoProba, X, groups, episode_folds(groups, 3, 0), "grouped_kfold")
+        cross_val_hold("plain", NoProbaClassifier, X, groups, episode_folds(groups, 3, 0), "grouped_kfold")
