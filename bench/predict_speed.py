@@ -45,14 +45,9 @@ def load_groups(dataset: Path):
 
     if (dataset / "meta" / "info.json").is_file():
         return groups_view(load_frames(dataset)), str(dataset)
-    from graspprim.dataset.synthetic import synthetic_episode
-    from graspprim.dataset.writer import DatasetWriter
+    from graspprim.dataset.synthetic import write_synthetic_dataset
 
-    root = Path(tempfile.mkdtemp(prefix="predict_speed_"))
-    writer = DatasetWriter(root, fps=100)
-    for i in range(60):
-        writer.add_episode(synthetic_episode(i))
-    writer.consolidate()
+    root = write_synthetic_dataset(Path(tempfile.mkdtemp(prefix="predict_speed_")), 60)
     return groups_view(load_frames(root)), "synthetic (60 episodes)"
 
 

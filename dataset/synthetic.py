@@ -8,11 +8,13 @@ the squeeze force rises with the angle, and the outcome goes drop/slip -> hold -
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from graspprim.dataset.schema import N_ANGLE_BINS, EpisodeRecord
 
-__all__ = ["PRIMITIVES", "synthetic_episode"]
+__all__ = ["PRIMITIVES", "synthetic_episode", "write_synthetic_dataset"]
 
 PRIMITIVES = {"fingertip": 1, "palm": 2, "wrapping": 3}
 _OBJECTS = [("paper_cup_70", "cup", True), ("apple", "fruit", False), ("pen", "stationery", False),
@@ -80,3 +82,14 @@ def synthetic_episode(episode_index: int, n_frames: int = 150, seed: int = 0, fp
             ("width", "thickness", "smoothness", "curvature", "relative_position", "height"),
             rng.uniform(0.0, 1.0, 6), strict=True)}
     return EpisodeRecord(episode_index, f"grasp {name} with {primitive}", frames, meta)
+
+
+def write_synthetic_dataset(root: Path, n_episodes: int, n_frames: int = 150, with_geometry: bool = True) -> Path:
+    """A consolidated dataset of ``n_episodes`` :func:`synthetic_episode` records of ``n_frames`` each at ``root``."""
+    from graspprim.dataset.writer import DatasetWriter  # the writer imports this package's schema, not this module
+
+    writer = DatasetWriter(Path(root), fps=100)
+    for i in range(n_episodes):
+        writer.add_episode(synthetic_episode(i, n_frames=n_frames, with_geometry=with_geometry))
+    writer.consolidate()
+    return Path(root)

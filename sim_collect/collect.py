@@ -16,6 +16,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from graspprim.dataset.schema import EpisodeRecord
 from graspprim.sim_collect.catalog import ObjectSpec, find_object, load_catalog
 from graspprim.sim_collect.episode import EpisodePlan, EpisodeResult, plan_episodes, run_episode
 from graspprim.sim_collect.errors import ConfigError
@@ -176,9 +177,7 @@ def collect(cfg: CollectConfig, on_start: Callable[[int, int], None] | None = No
     return stats
 
 
-def to_record(result: EpisodeResult):
+def to_record(result: EpisodeResult) -> EpisodeRecord:
     """The dataset writer's record of an executed episode."""
-    from graspprim.dataset.schema import EpisodeRecord
-
     return EpisodeRecord(episode_index=result.plan.index, task=result.plan.task, frames=result.frames,
                          meta=result.meta)

@@ -7,19 +7,14 @@ import json
 import pytest
 from typer.testing import CliRunner
 
-from graspprim.dataset import DatasetWriter, groups_view, load_frames
+from graspprim.dataset import groups_view, load_frames
 from graspprim.dataset.cli import app
-from graspprim.dataset.synthetic import synthetic_episode
+from graspprim.dataset.synthetic import write_synthetic_dataset
 
 
 @pytest.fixture(scope="module")
 def root(tmp_path_factory):
-    path = tmp_path_factory.mktemp("cli")
-    writer = DatasetWriter(path, fps=100)
-    for i in range(6):
-        writer.add_episode(synthetic_episode(i, n_frames=80))
-    writer.consolidate()
-    return path
+    return write_synthetic_dataset(tmp_path_factory.mktemp("cli"), 6, n_frames=80)
 
 
 def test_info_json_counts(root):

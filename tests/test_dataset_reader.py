@@ -12,7 +12,7 @@ import pytest
 
 from graspprim.dataset import DatasetError, DatasetFormatError, DatasetWriter, load_episodes, load_frames
 from graspprim.dataset.schema import STATE_NAMES
-from graspprim.dataset.synthetic import synthetic_episode
+from graspprim.dataset.synthetic import synthetic_episode, write_synthetic_dataset
 
 DATA = "data/chunk-000/file-000.parquet"
 EPISODES = "meta/episodes/chunk-000/file-000.parquet"
@@ -20,12 +20,7 @@ EPISODES = "meta/episodes/chunk-000/file-000.parquet"
 
 @pytest.fixture(scope="module")
 def pristine(tmp_path_factory) -> Path:
-    root = tmp_path_factory.mktemp("pristine")
-    writer = DatasetWriter(root, fps=100)
-    for i in range(3):
-        writer.add_episode(synthetic_episode(i, n_frames=30))
-    writer.consolidate()
-    return root
+    return write_synthetic_dataset(tmp_path_factory.mktemp("pristine"), 3, n_frames=30)
 
 
 @pytest.fixture

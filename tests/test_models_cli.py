@@ -10,8 +10,7 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from graspprim.dataset.synthetic import synthetic_episode
-from graspprim.dataset.writer import DatasetWriter
+from graspprim.dataset.synthetic import write_synthetic_dataset
 from graspprim.models.artifacts import load_artifact
 from graspprim.models.card import dataset_fingerprint
 from graspprim.models.cli import train, train_model
@@ -19,11 +18,7 @@ from graspprim.models.errors import DatasetColumnsError, ModelsError
 
 
 def _dataset(root: Path, n: int, n_frames: int = 100, geometry: bool = True) -> Path:
-    writer = DatasetWriter(root, fps=100)
-    for i in range(n):
-        writer.add_episode(synthetic_episode(i, n_frames=n_frames, with_geometry=geometry))
-    writer.consolidate()
-    return root
+    return write_synthetic_dataset(root, n, n_frames=n_frames, with_geometry=geometry)
 
 
 @pytest.fixture(scope="module")

@@ -12,8 +12,7 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from graspprim.dataset import DatasetWriter
-from graspprim.dataset.synthetic import synthetic_episode
+from graspprim.dataset.synthetic import write_synthetic_dataset
 from graspprim.models.errors import DatasetColumnsError, ModelsError
 from graspprim.models.metrics import METRIC_NAMES
 from graspprim.models.report import ReportConfig, build_report, planned_steps, write_report
@@ -188,11 +187,7 @@ def test_report_config_and_model_list_are_checked():
 
 def test_cli_writes_the_report_from_a_dataset_folder(tmp_path):
     """`report DATASET --out DIR` on a real (synthetic-episode) LeRobot dataset writes page, JSON and PNGs."""
-    root = tmp_path / "ds"
-    writer = DatasetWriter(root, fps=100)
-    for i in range(15):
-        writer.add_episode(synthetic_episode(i, n_frames=60))
-    writer.consolidate()
+    root = write_synthetic_dataset(tmp_path / "ds", 15, n_frames=60)
     app = typer.Typer()
     app.command()(report)
     out = tmp_path / "out"
