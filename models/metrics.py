@@ -26,7 +26,7 @@ from sklearn.metrics import roc_auc_score
 
 from graspprim.dataset.schema import OUTCOME_NAMES
 
-__all__ = ["METRIC_NAMES", "OUTCOME_NAMES", "PAPER_TABLE_III", "ConfusionTable", "binary_metrics",
+__all__ = ["METRIC_NAMES", "OUTCOME_NAMES", "PAPER_TABLE_III", "REPORT_TARGETS", "ConfusionTable", "binary_metrics",
            "first_stop_outcomes", "outcome_rates"]
 
 METRIC_NAMES = ("recall", "specificity", "precision", "npv", "f1", "balanced_accuracy", "roc_auc")
@@ -145,6 +145,10 @@ class ConfusionTable:
 
 PAPER_TABLE_III = ConfusionTable(tp=537, fp=42, fn=55, tn=2498)
 """Wu et al., Table III (mean over their ten folds, rounded), in the same cell naming as ours."""
+
+REPORT_TARGETS = {"dt_recall": PAPER_TABLE_III.recall, "dt_specificity": PAPER_TABLE_III.specificity,
+           "best_recall": 0.97, "best_specificity": 0.99, "best_hold": 0.95}
+"""The issue's targets on the episode-grouped split: the tree matches the paper; the best model goes beyond."""
 
 
 def binary_metrics(y_true: npt.ArrayLike, y_pred: npt.ArrayLike,

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from graspprim.models.ceiling import memoryless_ceiling
 from graspprim.models.cv import (
     SPLIT_NAMES,
     OutOfFold,
@@ -35,6 +36,7 @@ from graspprim.models.cv import (
 from graspprim.models.hold_policy import TAU_GRID, cross_val_hold, hold_policy_scores
 from graspprim.models.metrics import (
     PAPER_TABLE_III,
+    REPORT_TARGETS,
     ConfusionTable,
     binary_metrics,
     first_stop_outcomes,
@@ -270,6 +272,7 @@ def build_report(groups: pd.DataFrame, config: ReportConfig | None = None,
                    "inner_folds": config.inner_folds, "hold_policy": config.hold_policy,
                    "tau_grid": list(config.tau_grid)},
         "paper_table_iii": paper_reference(),
+        "ceiling": memoryless_ceiling(groups, (REPORT_TARGETS["dt_recall"], REPORT_TARGETS["best_recall"])),
         "oracle": oracle,
         "models": models,
     }

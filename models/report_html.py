@@ -9,17 +9,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from graspprim.models.cv import SPLIT_NAMES
-from graspprim.models.metrics import METRIC_NAMES, PAPER_TABLE_III, ConfusionTable
+from graspprim.models.metrics import METRIC_NAMES, PAPER_TABLE_III, REPORT_TARGETS, ConfusionTable
 from graspprim.models.report_plots import SPLIT_TITLES
 
 if TYPE_CHECKING:
     from graspprim.models.report import ReportResult
 
-__all__ = ["TARGETS", "render_html", "targets_check"]
+__all__ = ["REPORT_TARGETS", "render_html", "targets_check"]
 
-TARGETS = {"dt_recall": PAPER_TABLE_III.recall, "dt_specificity": PAPER_TABLE_III.specificity,
-           "best_recall": 0.97, "best_specificity": 0.99, "best_hold": 0.95}
-"""The issue's targets on the episode-grouped split."""
 
 _CSS = """
 body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 1200px; color: #222; }
@@ -153,14 +150,15 @@ def targets_check(metrics: dict[str, Any]) -> list[tuple[str, bool | None, str]]
     out: list[tuple[str, bool | None, str]] = []
     if "dt" in models:
         dt = models["dt"]["grouped_kfold"]
-        out.append((f"dt recall >= {100 * TARGETS['dt_recall']:.1f} % and specificity >= "
-                    f"{100 * TARGETS['dt_specificity']:.1f} %",
-                    dt["recall"] >= TARGETS["dt_recall"] and dt["specificity"] >= TARGETS["dt_specificity"],
+        out.append((f"dt recall >= {100 * REPORT_TARGETS['dt_recall']:.1f} % and specificity >= "
+                    f"{100 * REPORT_TARGETS['dt_specificity']:.1f} %",
+                    dt["recall"] >= REPORT_TARGETS["dt_recall"]
+                    and dt["specificity"] >= REPORT_TARGETS["dt_specificity"],
                     f"{_pct(dt['recall'])} % / {_pct(dt['specificity'])} %"))
     best = max(models, key=lambda n: models[n]["grouped_kfold"]["balanced_accuracy"])
     b = models[best]["grouped_kfold"]
     out.append((f"best model ({best}, by balanced accuracy) recall >= 97 % and specificity >= 99 %",
-                b["recall"] >= TARGETS["best_recall"] and b["specificity"] >= TARGETS["best_specificity"],
+                b["recall"] >= REPORT_TARGETS["best_recall"] and b["specificity"] >= REPORT_TARGETS["best_specificity"],
                 f"{_pct(b['recall'])} % / {_pct(b['specificity'])} %"))
     hold = {n: models[n]["grouped_kfold"]["outcome_rates"]["overall"]["hold"] for n in models}
     hold.update({f"{n}, tuned threshold": models[n]["grouped_kfold"]["tuned"]["outcome_rates"]["overall"]["hold"]
@@ -168,7 +166,7 @@ def targets_check(metrics: dict[str, Any]) -> list[tuple[str, bool | None, str]]
     hold.update({f"{n}, hold-ability policy": models[n]["grouped_kfold"]["hold_policy"]["outcome_rates"]["overall"]
                  ["hold"] for n in models if "hold_policy" in models[n]["grouped_kfold"]})
     top = max(hold, key=hold.get)
-    out.append((f"best stop-at-first-positive hold rate >= 95 % ({top})", hold[top] >= TARGETS["best_hold"],
+    out.append((f"best stop-at-first-positive hold rate >= 95 % ({top})", hold[top] >= REPORT_TARGETS["best_hold"],
                 f"{_pct(hold[top])} %"))
     return out
 
@@ -199,6 +197,16 @@ def render_html(result: ReportResult, pngs: dict[str, Path]) -> str:
                  f"holds in {_pct(orc['stop_label']['hold'])} % (that group's outcome is its first frame's, the "
                  f"moment its state is first sensed); never stopping holds in {_pct(orc['close_fully']['hold'])} %."
                  "</p>")
+    ceiling = m.get("ceiling")
+    if ceiling:
+        at = "; ".join(f"at recall {_pct(r['recall'])} % at most {_pct(r['specificity'])} % specificity"
+                       for r in ceiling["at_recall"])
+        parts.append(f"<p id='ceiling'>Information ceiling of the paper's inputs on this dataset: the "
+                     f"{ds['n_groups']} groups have {ceiling['n_input_vectors']} distinct {{M, T, P, A}} vectors, "
+                     f"{ceiling['n_ambiguous_vectors']} of them seen both as <code>stop = 1</code> and 0. The best "
+                     f"any memoryless classifier (the tree included) can reach on these very rows, in-sample: {at} "
+                     f"(ROC-AUC {ceiling['roc_auc']:.3f}). Targets above this line cannot be met by a function of "
+                     "the current group alone; only history can add information.</p>")
     parts.append("<p>Outcome rates: the policy stops at its first positive decision in an execution (groups in time "
                  "order, out-of-fold predictions); that group's <code>outcome</code> is the result. With no positive "
                  "at all the hand closes fully and the last group's outcome counts (<em>no stop</em>). The oracle "

@@ -1,0 +1,69 @@
+"""The information ceiling of the paper's inputs: the best any memoryless classifier can do on a groups table.
+
+A memoryless stop classifier (the paper's decision tree, and every model without history) sees only the
+current group's discretised ``{M, T0..T7, P0..P7, A_bin}``. Groups with the same inputs get the same decision,
+so on a given table the best trade-off between recall and specificity is reached by the lookup table that
+sorts the distinct input vectors by their share of positives and says *stop* for the top ones (the
+Neyman–Pearson ordering of the empirical class ratio). Its in-sample ROC bounds every memoryless classifier's
+ROC on the same rows — a cross-validated tree can only do worse. When this ceiling is below the paper's
+recall/specificity, no memoryless model can reach them on these labels: the sensors do not tell the moment.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from graspprim.dataset.groups import GROUP_KEY_COLUMNS
+
+__all__ = ["memoryless_ceiling"]
+
+
+def memoryless_ceiling(groups: pd.DataFrame, recalls: Sequence[float] = (0.907, 0.97),
+                       label: str = "stop") -> dict[str, Any]:
+    """Best specificity reachable at each recall by any function of the current group's inputs.
+
+    Args:
+        groups: Paper-style groups (:func:`graspprim.dataset.groups.groups_view`), with the key columns
+            ``M, T0..T7, P0..P7, A_bin`` and ``label``.
+        recalls: Target recalls (fractions in (0, 1]).
+        label: The binary label column (``stop``: the paper's label).
+
+    Returns:
+        ``{"n_input_vectors", "n_ambiguous_vectors", "roc_auc", "at_recall": [{"recall", "specificity"}],
+        "best_balanced_accuracy"}``: ``n_ambiguous_vectors`` counts input vectors seen with both labels;
+        ``specificity`` is the ceiling at ``recall`` (the lookup table's in-sample ROC, taking whole input
+        vectors in order, so the recall reached may exceed the target).
+
+    Raises:
+        ValueError: the label has no positive or no negative row, or a target recall is outside (0, 1].
+    """
+    if any(not 0.0 < r <= 1.0 for r in recalls):
+        raise ValueError(f"recalls must lie in (0, 1], got {list(recalls)}")
+    y = groups[label].to_numpy(np.int64)
+    n_pos, n_neg = int(y.sum()), int(len(y) - y.sum())
+    if n_pos == 0 or n_neg == 0:
+        raise ValueError(f"column {label!r} needs both positive and negative rows (got {n_pos} / {n_neg})")
+    keys = groups[GROUP_KEY_COLUMNS].to_numpy(np.int64)
+    _, inverse = np.unique(keys, axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    pos = np.bincount(inverse, weights=y).astype(np.int64)
+    neg = np.bincount(inverse, weights=1 - y).astype(np.int64)
+    order = np.argsort(-(pos / (pos + neg)), kind="stable")
+    tpr = np.concatenate([[0.0], np.cumsum(pos[order]) / n_pos])
+    fpr = np.concatenate([[0.0], np.cumsum(neg[order]) / n_neg])
+    at_recall = []
+    for target in recalls:
+        k = int(np.searchsorted(tpr, target - 1e-12))
+        at_recall.append({"recall": float(tpr[k]), "target_recall": float(target),
+                          "specificity": float(1.0 - fpr[k])})
+    return {
+        "n_input_vectors": int(len(pos)),
+        "n_ambiguous_vectors": int(np.sum((pos > 0) & (neg > 0))),
+        "roc_auc": float(np.trapezoid(tpr, fpr)),
+        "at_recall": at_recall,
+        "best_balanced_accuracy": float(np.max((tpr + 1.0 - fpr) / 2.0)),
+    }
