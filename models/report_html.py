@@ -166,8 +166,10 @@ def targets_check(metrics: dict[str, Any]) -> list[tuple[str, bool | None, str]]
     hold.update({f"{n}, hold-ability policy": models[n]["grouped_kfold"]["hold_policy"]["outcome_rates"]["overall"]
                  ["hold"] for n in models if "hold_policy" in models[n]["grouped_kfold"]})
     top = max(hold, key=hold.get)
+    bound = metrics["oracle"]["first_hold"]["overall"]["hold"]
     out.append((f"best stop-at-first-positive hold rate >= 95 % ({top})", hold[top] >= REPORT_TARGETS["best_hold"],
-                f"{_pct(hold[top])} %"))
+                f"{_pct(hold[top])} %, i.e. {_pct(hold[top] / bound if bound else None)} % of the first-hold "
+                f"oracle's {_pct(bound)} %"))
     return out
 
 
