@@ -1,124 +1,133 @@
-"""``graspprim execute``: compare stop policies in closed loop on the same simulated trials."""
+"""``graspprim execute``: compare stop policies in closed loop on the same simulated trials.
+
+Two experiments: ``objects`` (every object of the catalog, plus an unseen catalog for the generalisation
+split) and ``cups`` (paper 004's paper cups of 4-10 cm, 10 trials each, deform rate per diameter as Fig. 7).
+"""
 
 from __future__ import annotations
 
 import json
+import os
+from importlib import resources
 from pathlib import Path
 
 import typer
 
 DEFAULT_POLICIES = ["oracle", "fixed-angle", "first-contact", "never"]
+#: ``--experiment`` values.
+EXPERIMENTS = ("objects", "cups")
+#: Catalogs shipped in ``graspprim.sim_collect.objects`` that ``--objects`` / ``--unseen-objects`` take by name.
+SHIPPED_CATALOGS = ("default", "unseen")
+DEFAULT_TRIALS = {"objects": 3, "cups": 10}
 
 
-def _bar_chart(summary: dict, path: Path) -> None:
-    """One stacked bar per policy: success / drop / crush rates."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    names = list(summary["policies"])
-    fig, ax = plt.subplots(figsize=(max(4.0, 1.3 * len(names) + 1.5), 3.6))
-    bottom = [0.0] * len(names)
-    for key, colour in (("success_rate", "#2ca02c"), ("drop_rate", "#7f7f7f"), ("crush_rate", "#d62728")):
-        values = [summary["policies"][n][key] for n in names]
-        ax.bar(names, values, bottom=bottom, color=colour, label=key.removesuffix("_rate"))
-        bottom = [b + v for b, v in zip(bottom, values, strict=True)]
-    ax.set_ylim(0, 1)
-    ax.set_ylabel("share of trials")
-    cfg = summary["config"]
-    ax.set_title(f"{len(cfg['objects']) + len(cfg['unseen_objects'])} objects x {cfg['trials_per_object']} trials, "
-                 f"seed {cfg['seed']}", fontsize=9)
-    ax.legend(fontsize=8, loc="upper right")
-    plt.setp(ax.get_xticklabels(), rotation=20, ha="right", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+def resolve_catalog(value: Path | None) -> Path | None:
+    """A catalog path, with a shipped catalog's bare name (``default``, ``unseen``) resolved to its file."""
+    if value is None or Path(value).exists() or str(value) not in SHIPPED_CATALOGS:
+        return value
+    return Path(str(resources.files("graspprim.sim_collect.objects").joinpath(f"{value}.yaml")))
 
 
-def _html(summary: dict, path: Path, chart: str) -> None:
-    """A self-contained page: the rates per policy, the seen/unseen split, the per-object rows, the chart."""
-    from html import escape
+def _select_objects(experiment: str, objects: Path | None, unseen_objects: Path | None, only: list[str]):
+    """The seen and unseen objects of the run (``--object`` filters both; ``cups`` keeps soft cups only)."""
+    from graspprim.sim_collect.catalog import find_object, load_catalog
+    from graspprim.sim_collect.cup_experiment import cup_objects
+    from graspprim.sim_collect.errors import ConfigError
 
-    def pct(v) -> str:
-        return "-" if v is None else f"{100 * v:.0f}%"
+    if experiment not in EXPERIMENTS:
+        raise ConfigError(f"--experiment must be one of {list(EXPERIMENTS)}, got {experiment!r}")
+    catalog = load_catalog(resolve_catalog(objects))
+    seen = cup_objects(catalog) if experiment == "cups" else catalog
+    unseen = load_catalog(resolve_catalog(unseen_objects)) if unseen_objects is not None else []
+    if experiment == "cups":
+        unseen = [o for o in unseen if o.soft]
+    if only:
+        names = {o.name for o in seen + unseen}
+        missing = [n for n in only if n not in names]
+        if missing:
+            find_object(seen + unseen, missing[0])  # raises the catalog's error naming the object
+        seen = [o for o in seen if o.name in only]
+        unseen = [o for o in unseen if o.name in only]
+    clash = sorted({o.name for o in seen} & {o.name for o in unseen})
+    if clash:
+        raise ConfigError(f"--unseen-objects: {clash} are also in the seen catalog")
+    return seen, unseen
 
-    cfg = summary["config"]
-    head = "<tr><th>policy</th><th>n</th><th>success</th><th>drop</th><th>crush</th><th>stop angle</th>" \
-           "<th>time to grasp</th><th>seen success</th><th>unseen success</th></tr>"
-    rows = []
+
+def _print_table(summary: dict, out: Path) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"closed-loop execution ({out / 'summary.json'})")
+    for col in ("policy", "n", "success", "slip", "drop", "crush", "unseen success", "stop angle", "time to grasp"):
+        table.add_column(col, justify="left" if col == "policy" else "right")
     for name, p in summary["policies"].items():
-        unseen = p["unseen"]["success_rate"] if p["unseen"] else None
-        rows.append(f"<tr><td>{escape(name)}</td><td>{p['n_trials']}</td><td>{pct(p['success_rate'])}</td>"
-                    f"<td>{pct(p['drop_rate'])}</td><td>{pct(p['crush_rate'])}</td>"
-                    f"<td>{p['mean_stop_angle_deg']:.1f}&deg;</td><td>{p['mean_time_to_grasp_s']:.2f} s</td>"
-                    f"<td>{pct(p['seen']['success_rate'])}</td><td>{pct(unseen)}</td></tr>")
-    objects = [r["object"] for r in next(iter(summary["policies"].values()))["per_object"]]
-    obj_head = "<tr><th>policy</th>" + "".join(f"<th>{escape(o)}</th>" for o in objects) + "</tr>"
-    obj_rows = []
-    for name, p in summary["policies"].items():
-        cells = "".join(f"<td>{pct(r['success_rate'])} / {pct(r['drop_rate'])} / {pct(r['crush_rate'])}</td>"
-                        for r in p["per_object"])
-        obj_rows.append(f"<tr><td>{escape(name)}</td>{cells}</tr>")
-    page = f"""<!doctype html><html><head><meta charset="utf-8"><title>graspprim execute</title>
-<style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse;margin:1em 0}}
-td,th{{border:1px solid #ccc;padding:3px 8px;text-align:right}}td:first-child{{text-align:left}}</style></head><body>
-<h1>Closed-loop execution</h1>
-<p>seed {cfg['seed']}, {cfg['trials_per_object']} trials per object, primitive {escape(str(cfg['primitive']))},
-lift {cfg['hold']['lift_m']} m, hold {cfg['hold']['hold_s']} s; the same trials for every policy.</p>
-<table>{head}{''.join(rows)}</table>
-<img src="{escape(chart)}" alt="outcome rates per policy">
-<h2>Per object (success / drop / crush)</h2><table>{obj_head}{''.join(obj_rows)}</table>
-</body></html>
-"""
-    path.write_text(page)
+        unseen = f"{p['unseen']['success_rate']:.2f}" if p["unseen"] else "-"
+        table.add_row(name, str(p["n_trials"]), *(f"{p[k]:.2f}" for k in ("success_rate", "slip_rate", "drop_rate",
+                                                                          "crush_rate")),
+                      unseen, f"{p['mean_stop_angle_deg']:.1f}", f"{p['mean_time_to_grasp_s']:.2f} s")
+    Console().print(table)
+    if summary["cups"] is not None:
+        cups = Table(title="paper cups: deform rate mean +- std (crushed / trials)")
+        names = list(summary["cups"]["policies"])
+        cups.add_column("cup")
+        for name in names:
+            cups.add_column(name, justify="right")
+        first = summary["cups"]["policies"][names[0]]["rows"]
+        for i, r in enumerate(first):
+            cells = [summary["cups"]["policies"][n]["rows"][i] for n in names]
+            cups.add_row(r["object"], *(f"{c['deform_rate_mean']:.3f} +- {c['deform_rate_std']:.3f} "
+                                        f"({c['n_crush']}/{c['n_trials']})" for c in cells))
+        Console().print(cups)
 
 
 def execute(
     models: Path = typer.Option(None, "--models", help="Folder of artifact folders, for model:<name> policies."),
-    objects: Path = typer.Option(None, "--objects", help="Object catalog YAML of the seen objects "
-                                 "(default: the shipped catalog)."),
+    service: str = typer.Option(None, "--service", help="Base URL of a running `graspprim serve`: the grasp is "
+                                "asked of its POST /v1/grasp, service:<name> policies stream over /v1/stop/stream."),
+    objects: Path = typer.Option(None, "--objects", help="Object catalog YAML of the seen objects, or `default` "
+                                 "(the shipped catalog, also the default)."),
     unseen_objects: Path = typer.Option(None, "--unseen-objects", help="Catalog of objects the models were not "
-                                        "trained on (reported as the unseen split)."),
+                                        "trained on (the unseen split), or `unseen` for the shipped one."),
+    experiment: str = typer.Option("objects", "--experiment", help="objects: every catalog object; cups: paper "
+                                   "004's paper cups paper_cup_40 ... paper_cup_100 (plus unseen soft cups), deform "
+                                   "rate per diameter as Fig. 7."),
     only: list[str] = typer.Option([], "--object", help="Execute only these objects (repeatable)."),
-    trials: int = typer.Option(3, min=1, help="Trials per object (same draws for every policy)."),
+    trials: int = typer.Option(None, min=1, help="Trials per object, the same draws for every policy "
+                               "(default 3; 10 with --experiment cups)."),
     seed: int = typer.Option(0, help="Seed of the trials' randomisation."),
-    out: Path = typer.Option(Path("execution"), "--out", help="Output folder (summary.json, outcomes.png)."),
+    out: Path = typer.Option(Path("execution"), "--out", help="Output folder (summary.json, outcomes.png, "
+                             "cups_deform.png, frames/, report.html)."),
     policy: list[str] = typer.Option(DEFAULT_POLICIES, "--policy", help="model:<name>, fixed-angle, "
                                      "first-contact, oracle, never or service:<name> (repeatable)."),
-    primitive: str = typer.Option(None, help="Execute this primitive on every object instead of the rule's."),
+    grasp: str = typer.Option("view", "--grasp", help="Where the primitive comes from: view (the best candidate "
+                              "of the trial's simulated depth view; the rule when it has none) or rule (the "
+                              "width/thickness rule on the catalog sizes)."),
+    primitive: str = typer.Option(None, help="Execute this primitive on every object (overrides --grasp)."),
     dataset: Path = typer.Option(None, "--dataset", help="Collected dataset the fixed-angle baseline is tuned on."),
-    service: str = typer.Option(None, "--service", help="Base URL of a running `graspprim serve` for "
-                                "service:<name> policies (WebSocket /v1/stop/stream)."),
+    frames: int = typer.Option(6, "--frames", min=0, help="Objects whose trial 0 is rendered (stop and end of "
+                               "hold) with the best non-oracle policy; 0: none."),
     api_key_env: str = typer.Option(None, "--api-key-env", help="Environment variable holding the service's "
                                     "API key (sent as X-API-Key)."),
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON instead of a table."),
 ) -> None:
-    """Closed-loop execution: close until each policy says stop, lift 10 cm, hold 2 s, score; same trials for all.
+    """Closed-loop execution: see, close until each policy says stop, lift 10 cm, hold 2 s, score; same trials.
 
-    Writes ``summary.json``, ``outcomes.png`` and ``report.html`` to ``--out``.
+    Outcomes: success (held, not crushed), slip (lifted, then moved > 5 mm in the grip), drop (not lifted),
+    crush. Writes summary.json, outcomes.png, cups_deform.png (when cups ran), frames/*.png and report.html.
     """
+    os.environ.setdefault("MUJOCO_GL", "egl")  # the frames render offscreen; must precede MuJoCo's import
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-    from rich.table import Table
-
-    from graspprim.sim_collect.catalog import find_object, load_catalog
-    from graspprim.sim_collect.executor import run_execution
-    from graspprim.sim_collect.policies import make_policy
-
-    seen = load_catalog(objects)
-    unseen = load_catalog(unseen_objects) if unseen_objects is not None else []
-    if only:
-        seen_names = {o.name for o in seen}
-        seen = [find_object(seen, n) for n in only if n in seen_names]
-        unseen = [find_object(unseen, n) for n in only if n not in seen_names] if unseen else []
-        missing = [n for n in only if n not in {o.name for o in seen + unseen}]
-        if missing:
-            find_object(load_catalog(objects), missing[0])  # raises the catalog's error naming the object
-    import os
 
     from graspprim.sim_collect.errors import ConfigError
+    from graspprim.sim_collect.execute_report import write_report
+    from graspprim.sim_collect.executor import run_execution
+    from graspprim.sim_collect.grasp_frames import best_policy, render_grasp_frames
+    from graspprim.sim_collect.policies import make_policy
 
+    seen, unseen = _select_objects(experiment, objects, unseen_objects, only)
+    trials = trials or DEFAULT_TRIALS[experiment]
     api_key = None
     if api_key_env:
         api_key = os.environ.get(api_key_env)
@@ -135,19 +144,15 @@ def execute(
             bar.update(task, advance=1, description=f"{row.policy} {row.object}#{row.trial}: {row.outcome}")
 
         summary = run_execution(seen, trials, seed, policies, unseen=unseen or None, primitive=primitive,
-                                progress=tick)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    _bar_chart(summary, out / "outcomes.png")
-    _html(summary, out / "report.html", "outcomes.png")
+                                grasp=grasp, service=service, api_key=api_key, progress=tick)
+    summary["config"]["experiment"] = experiment
+    rendered = []
+    if frames:
+        best = best_policy(summary)
+        rendered = render_grasp_frames(summary, seen + unseen, next(p for p in policies if p.name == best),
+                                       out / "frames", max_objects=frames)
+    write_report(summary, out, rendered)
     if json_out:
         typer.echo(json.dumps(summary, indent=2))
         return
-    table = Table(title=f"closed-loop execution ({out / 'summary.json'})")
-    for col in ("policy", "n", "success", "drop", "crush", "stop angle", "time to grasp"):
-        table.add_column(col, justify="left" if col == "policy" else "right")
-    for name, p in summary["policies"].items():
-        table.add_row(name, str(p["n_trials"]), f"{p['success_rate']:.2f}", f"{p['drop_rate']:.2f}",
-                      f"{p['crush_rate']:.2f}", f"{p['mean_stop_angle_deg']:.1f}",
-                      f"{p['mean_time_to_grasp_s']:.2f} s")
-    Console().print(table)
+    _print_table(summary, out)

@@ -1,18 +1,16 @@
-"""Closed-loop grasp execution: close frame by frame, let a policy say stop, then lift, hold and score.
+"""Closed-loop grasp execution: see the object, close frame by frame, let a policy say stop, lift, hold, score.
 
 One *trial* is (object, trial number): its randomisation (object pose error, friction, mass, switch
-thresholds, suction time constants) is drawn from ``SeedSequence([seed, object_index, trial])``, so every
-policy of a run sees the same physical trials. A trial builds the
-:class:`~graspprim.sim_collect.env.GraspEnv` for the object's primitive (paper 004's width/thickness rule,
-:func:`~graspprim.sim_collect.rule.rule_primitive`, unless one is given), approaches the pre-grasp pose, then
-closes at the motor's speed one 10 ms frame at a time, asking the policy on every frame's group
-{M, T, P, A}; it stops at the first yes or at full closure (180 deg) and scores the stop with
-:func:`~graspprim.sim_collect.holding.try_hold` (lift 10 cm, hold 2 s): ``success`` (held, not crushed),
-``drop`` (includes slip: the object moved more than 5 mm relative to the fingertips) or ``crush``.
-
-Not covered here (issue 8): the grasp pose comes from the object's planned pose (``plan_grasp``), not from
-the simulated depth view and ``/v1/grasp``. Policies run in process or, as ``service:<name>``, over a running
-service's WebSocket ``/v1/stop/stream`` (:class:`~graspprim.sim_collect.policies.ServicePolicy`).
+thresholds, suction time constants) is drawn from ``SeedSequence([seed, object_index, trial])`` and its depth
+view's noise from ``SeedSequence([seed, object_index, trial, 1])``, so every policy of a run sees the same
+physical trials and the same grasp. Per trial the primitive comes from the simulated depth view of the placed
+object (:mod:`graspprim.sim_collect.grasp_view`; ``grasp="view"``, falling back to the rule when the view
+gives no candidate) or from paper 004's width/thickness rule (``grasp="rule"``,
+:func:`~graspprim.sim_collect.rule.rule_primitive`). The hand approaches the primitive's pre-grasp pose
+(``plan_grasp``), then closes at the motor's speed one 10 ms frame at a time, asking the policy on every
+frame's group {M, T, P, A}; it stops at the first yes or at full closure (180 deg) and scores the stop with
+:func:`~graspprim.sim_collect.holding.try_hold` (lift 10 cm, hold 2 s), see :func:`classify_outcome`.
+Policies run in process or, as ``service:<name>``, over a running service's WebSocket ``/v1/stop/stream``.
 """
 
 from __future__ import annotations
@@ -24,21 +22,26 @@ from typing import Any
 import numpy as np
 
 from graspprim.sim_collect.catalog import ObjectSpec
+from graspprim.sim_collect.cup_experiment import cup_block
 from graspprim.sim_collect.env import GraspEnv, Randomization
 from graspprim.sim_collect.errors import ConfigError
+from graspprim.sim_collect.grasp_view import GRASP_SOURCES, ViewGrasp, choose_grasp, view_cloud
 from graspprim.sim_collect.hand_config import MOTOR_ANGLE_MAX_DEG, HandConfig
-from graspprim.sim_collect.holding import OUTCOME_CRUSH, OUTCOME_HOLD, HoldTrial, try_hold
+from graspprim.sim_collect.holding import OUTCOME_CRUSH, OUTCOME_HOLD, HoldResult, HoldTrial, try_hold
 from graspprim.sim_collect.policies import Policy
 from graspprim.sim_collect.rule import rule_primitive
 
-__all__ = ["OUTCOMES", "RATE_KEYS", "TrialResult", "run_execution", "run_trial"]
+__all__ = ["EXECUTION_TRIAL", "OUTCOMES", "RATE_KEYS", "TrialResult", "classify_outcome", "run_execution",
+           "run_trial", "trial_draw", "trial_view"]
 
-#: Outcome names of a trial (``slip`` is scored as ``drop``; ``slip_rate`` is kept at 0 in the summary).
-OUTCOMES = ("success", "drop", "crush")
+#: Outcome names of a trial.
+OUTCOMES = ("success", "drop", "slip", "crush")
 #: The rate keys of every summary block.
 RATE_KEYS = ("success_rate", "drop_rate", "crush_rate", "slip_rate")
 #: The lift-and-hold every trial is scored with.
 EXECUTION_TRIAL = HoldTrial(hold_s=2.0)
+#: Called with the trial's environment at ``"stop"`` (before the lift) and ``"hold"`` (after the hold).
+FrameHook = Callable[[GraspEnv, str], None]
 
 
 @dataclass(frozen=True)
@@ -52,13 +55,20 @@ class TrialResult:
         split: ``seen`` (the training catalog) or ``unseen``.
         trial: trial number for this object.
         primitive: the primitive executed.
-        outcome: ``success``, ``drop`` or ``crush``.
+        rule_primitive: paper 004's width/thickness rule's primitive for the object.
+        grasp_source: ``view``, ``rule`` or ``fixed`` (one primitive for every object).
+        view_primitive: the depth view's best candidate's primitive (``None``: no view taken or no candidate).
+        view_matches_rule: ``view_primitive == rule_primitive`` (``None`` without a view primitive).
+        view_points: points in the depth view (0 without a view).
+        view_candidate: the view's best candidate as ``/v1/grasp`` returns it (m), or ``None``.
+        view_centre_error_m: its horizontal distance from the true object centre (m), or ``None``.
+        outcome: ``success``, ``drop``, ``slip`` or ``crush`` (:func:`classify_outcome`).
         stopped_by_policy: False when closing reached 180 deg without a stop.
         stop_angle_deg: motor angle at the stop (deg).
         stop_bin: its 5-degree bin.
         frames_to_stop: closing frames before the stop.
         time_to_grasp_s: simulated closing time from the pre-grasp pose to the stop (s).
-        slip_m, lifted_m, max_squeeze_n: from the lift-and-hold.
+        slip_m, lifted_m, max_squeeze_n: from the lift-and-hold (m, m, N).
         deform_rate: peak rim deform rate during the lift-and-hold for soft cups, else ``None``.
     """
 
@@ -68,6 +78,13 @@ class TrialResult:
     split: str
     trial: int
     primitive: str
+    rule_primitive: str
+    grasp_source: str
+    view_primitive: str | None
+    view_matches_rule: bool | None
+    view_points: int
+    view_candidate: dict | None
+    view_centre_error_m: float | None
     outcome: str
     stopped_by_policy: bool
     stop_angle_deg: float
@@ -85,11 +102,61 @@ def trial_draw(seed: int, object_index: int, trial: int) -> Randomization:
     return Randomization.draw(np.random.default_rng(np.random.SeedSequence([seed, object_index, trial])))
 
 
+def trial_view(spec: ObjectSpec, draw: Randomization, seed: int, object_index: int, trial: int,
+               hand: HandConfig | None = None, service: str | None = None,
+               api_key: str | None = None) -> ViewGrasp:
+    """The grasp chosen from the depth view of trial ``trial`` of object ``object_index``.
+
+    Args:
+        spec: the object, placed with ``draw``'s pose error (the hand is invisible to the camera).
+        draw: the trial's randomisation.
+        seed, object_index, trial: seed the view's noise (``SeedSequence([seed, object_index, trial, 1])``).
+        hand: hand parameters (the candidates' width limit and primitive thresholds come from the service's or
+            the default hand).
+        service: base URL of a running service to ask ``POST /v1/grasp``; ``None``: in process.
+        api_key: the service's API key.
+    """
+    env = GraspEnv(spec, rule_primitive(spec, hand), hand=hand, randomization=draw)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, object_index, trial, 1]))
+    return choose_grasp(view_cloud(env, rng), env.probe.object_position()[:2], service=service, api_key=api_key)
+
+
+def classify_outcome(result: HoldResult, hold: HoldTrial) -> str:
+    """``success`` (held, not crushed), ``crush``, ``slip`` or ``drop`` of one lift-and-hold.
+
+    A trial that fails by moving more than ``hold.slip_tol_m`` relative to the fingertips is a ``slip`` when
+    the object had been lifted at least half the lift height (``result.lifted_m >= hold.lift_m / 2``): it was
+    raised and then slid in (or out of) the grip. Otherwise it is a ``drop``: it stayed on (or fell back to)
+    the table.
+    """
+    if result.outcome == OUTCOME_HOLD:
+        return "success"
+    if result.outcome == OUTCOME_CRUSH:
+        return "crush"
+    return "slip" if result.lifted_m >= hold.lift_m / 2 else "drop"
+
+
 def run_trial(spec: ObjectSpec, policy: Policy, draw: Randomization, primitive: str | None = None,
               hand: HandConfig | None = None, hold: HoldTrial = EXECUTION_TRIAL, trial: int = 0,
-              split: str = "seen") -> TrialResult:
-    """Approach, close until ``policy`` says stop (or 180 deg), lift, hold and score one trial."""
-    primitive = primitive or rule_primitive(spec, hand)
+              split: str = "seen", view: ViewGrasp | None = None, grasp_source: str | None = None,
+              on_frame: FrameHook | None = None) -> TrialResult:
+    """Approach, close until ``policy`` says stop (or 180 deg), lift, hold and score one trial.
+
+    Args:
+        spec: the object.
+        policy: decides the stop on every frame.
+        draw: the trial's randomisation.
+        primitive: the primitive to execute; ``None`` executes the rule's.
+        hand: hand parameters.
+        hold: the lift-and-hold that scores the stop.
+        trial, split: recorded in the row.
+        view: the trial's depth-view grasp, recorded in the row.
+        grasp_source: where ``primitive`` came from (default ``rule`` or ``fixed`` as ``primitive`` is given).
+        on_frame: called at the stop and at the end of the hold (e.g. to render frames).
+    """
+    rule = rule_primitive(spec, hand)
+    source = grasp_source or ("fixed" if primitive else "rule")
+    primitive = primitive or rule
     env = GraspEnv(spec, primitive, hand=hand, randomization=draw)
     obs = env.reset()
     t0 = obs.time_s
@@ -108,13 +175,19 @@ def run_trial(spec: ObjectSpec, policy: Policy, draw: Randomization, primitive: 
             frames += 1
     finally:
         policy.close()
+    if on_frame is not None:
+        on_frame(env, "stop")
     result = try_hold(env, hold)
-    outcome = {OUTCOME_HOLD: "success", OUTCOME_CRUSH: "crush"}.get(result.outcome, "drop")
+    if on_frame is not None:
+        on_frame(env, "hold")
+    view_row = (view or ViewGrasp(None, 0, None, None)).to_row()
+    matches = None if view_row["view_primitive"] is None else view_row["view_primitive"] == rule
     return TrialResult(
         policy=policy.name, object=spec.name, category=spec.category, split=split, trial=trial, primitive=primitive,
-        outcome=outcome, stopped_by_policy=stopped, stop_angle_deg=float(obs.A_deg), stop_bin=int(obs.A_bin),
-        frames_to_stop=frames, time_to_grasp_s=float(obs.time_s - t0), slip_m=float(result.slip_m),
-        lifted_m=float(result.lifted_m), max_squeeze_n=float(result.max_squeeze_n),
+        rule_primitive=rule, grasp_source=source, **view_row, view_matches_rule=matches,
+        outcome=classify_outcome(result, hold), stopped_by_policy=stopped, stop_angle_deg=float(obs.A_deg),
+        stop_bin=int(obs.A_bin), frames_to_stop=frames, time_to_grasp_s=float(obs.time_s - t0),
+        slip_m=float(result.slip_m), lifted_m=float(result.lifted_m), max_squeeze_n=float(result.max_squeeze_n),
         deform_rate=float(result.max_deform_rate) if spec.soft else None)
 
 
@@ -124,22 +197,35 @@ def _rates(rows: list[TrialResult]) -> dict[str, Any]:
         return {"n_trials": 0, **{k: None for k in RATE_KEYS}}
     count = {o: sum(r.outcome == o for r in rows) for o in OUTCOMES}
     cups = [r.deform_rate for r in rows if r.deform_rate is not None]
+    viewed = [r.view_matches_rule for r in rows if r.view_matches_rule is not None]
     return {
         "n_trials": n,
-        "success_rate": count["success"] / n,
-        "drop_rate": count["drop"] / n,
-        "crush_rate": count["crush"] / n,
-        "slip_rate": 0.0,  # slip is scored as a drop (try_hold does not tell them apart)
+        **{f"{o}_rate": count[o] / n for o in ("success", "drop", "crush", "slip")},
         "mean_stop_angle_deg": float(np.mean([r.stop_angle_deg for r in rows])),
         "mean_frames_to_stop": float(np.mean([r.frames_to_stop for r in rows])),
         "mean_time_to_grasp_s": float(np.mean([r.time_to_grasp_s for r in rows])),
         "mean_cup_deform_rate": float(np.mean(cups)) if cups else None,
+        "view_rule_agreement": float(np.mean(viewed)) if viewed else None,
     }
+
+
+def _policy_block(policy: Policy, rows: list[TrialResult], entries, unseen: bool) -> dict[str, Any]:
+    per_object = []
+    for spec, split in entries:
+        sub = [r for r in rows if r.object == spec.name and r.split == split]
+        primitives = sorted({r.primitive for r in sub})
+        per_object.append({"object": spec.name, "category": spec.category, "split": split,
+                           "primitive": primitives[0] if len(primitives) == 1 else "/".join(primitives),
+                           "rule_primitive": sub[0].rule_primitive, **_rates(sub)})
+    return {**_rates(rows), "policy": policy.describe(), "per_object": per_object,
+            "seen": _rates([r for r in rows if r.split == "seen"]),
+            "unseen": _rates([r for r in rows if r.split == "unseen"]) if unseen else None}
 
 
 def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policies: Sequence[Policy],
                   unseen: Sequence[ObjectSpec] | None = None, primitive: str | None = None,
-                  hand: HandConfig | None = None, hold: HoldTrial = EXECUTION_TRIAL,
+                  grasp: str = "view", hand: HandConfig | None = None, hold: HoldTrial = EXECUTION_TRIAL,
+                  service: str | None = None, api_key: str | None = None,
                   progress: Callable[[TrialResult], None] | None = None) -> dict[str, Any]:
     """Run every policy on the same trials and summarise.
 
@@ -150,16 +236,23 @@ def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policie
             ``objects`` then ``unseen``).
         policies: the policies (distinct names).
         unseen: objects the models were not trained on (reported as the ``unseen`` split).
-        primitive: execute this primitive on every object instead of the rule's.
+        primitive: execute this primitive on every object (overrides ``grasp``).
+        grasp: ``view`` (the depth view's best candidate's primitive) or ``rule`` (the width/thickness rule).
+        service: base URL of a running service: the view's grasp is asked of its ``POST /v1/grasp``.
+        api_key: the service's API key.
         progress: called after each policy's trial.
 
     Returns:
-        ``{"config", "policies", "trials"}``: ``policies[name]`` has ``success_rate``, ``drop_rate``,
-        ``crush_rate``, ``slip_rate`` (and means of stop angle, frames, time to grasp, cup deform rate),
-        ``per_object`` rows, and ``seen``/``unseen`` blocks (``unseen`` is ``None`` without unseen objects).
+        ``{"config", "policies", "trials", "cups"}``: ``policies[name]`` has ``success_rate``, ``drop_rate``,
+        ``crush_rate``, ``slip_rate`` (and means of stop angle, frames, time to grasp, cup deform rate, the
+        view/rule primitive agreement), ``per_object`` rows, and ``seen``/``unseen`` blocks (``unseen`` is
+        ``None`` without unseen objects); ``cups`` is the paper-cup block of
+        :func:`~graspprim.sim_collect.cup_experiment.cup_block` (``None`` without soft cups).
     """
     if trials < 1:
         raise ConfigError(f"trials must be >= 1, got {trials}")
+    if grasp not in GRASP_SOURCES:
+        raise ConfigError(f"grasp must be one of {list(GRASP_SOURCES)}, got {grasp!r}")
     if not policies:
         raise ConfigError("at least one policy is needed")
     names = [p.name for p in policies]
@@ -172,29 +265,22 @@ def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policie
     for k, (spec, split) in enumerate(entries):
         for j in range(trials):
             draw = trial_draw(seed, k, j)
+            view, chosen, source = None, primitive, "fixed" if primitive else grasp
+            if primitive is None and grasp == "view":
+                view = trial_view(spec, draw, seed, k, j, hand=hand, service=service, api_key=api_key)
+                chosen = view.primitive  # None (no candidate): the rule's
+                source = "view" if chosen else "rule"
             for policy in policies:
-                row = run_trial(spec, policy, draw, primitive=primitive, hand=hand, hold=hold, trial=j, split=split)
+                row = run_trial(spec, policy, draw, primitive=chosen, hand=hand, hold=hold, trial=j, split=split,
+                                view=view, grasp_source=source)
                 rows.append(row)
                 if progress is not None:
                     progress(row)
-    summary_policies: dict[str, Any] = {}
-    for policy in policies:
-        mine = [r for r in rows if r.policy == policy.name]
-        per_object = []
-        for spec, split in entries:
-            sub = [r for r in mine if r.object == spec.name and r.split == split]
-            per_object.append({"object": spec.name, "category": spec.category, "split": split,
-                               "primitive": sub[0].primitive, **_rates(sub)})
-        seen = [r for r in mine if r.split == "seen"]
-        unseen_rows = [r for r in mine if r.split == "unseen"]
-        summary_policies[policy.name] = {
-            **_rates(mine),
-            "policy": policy.describe(),
-            "per_object": per_object,
-            "seen": _rates(seen),
-            "unseen": _rates(unseen_rows) if unseen else None,
-        }
-    config = {"seed": seed, "trials_per_object": trials, "hold": asdict(hold), "primitive": primitive or "rule",
-              "objects": [o.name for o in objects], "unseen_objects": [o.name for o in (unseen or [])],
-              "policies": names}
-    return {"config": config, "policies": summary_policies, "trials": [asdict(r) for r in rows]}
+    summary_policies = {p.name: _policy_block(p, [r for r in rows if r.policy == p.name], entries, bool(unseen))
+                        for p in policies}
+    config = {"seed": seed, "trials_per_object": trials, "hold": asdict(hold), "grasp": grasp,
+              "primitive": primitive or grasp, "objects": [o.name for o in objects],
+              "unseen_objects": [o.name for o in (unseen or [])], "policies": names}
+    trial_rows = [asdict(r) for r in rows]
+    return {"config": config, "policies": summary_policies, "trials": trial_rows,
+            "cups": cup_block(trial_rows, [spec for spec, _ in entries], names)}

@@ -14,7 +14,7 @@ from graspprim.sim_collect.catalog import find_object, load_catalog
 from graspprim.sim_collect.env import Observation
 from graspprim.sim_collect.errors import ConfigError
 from graspprim.sim_collect.execute_cli import execute
-from graspprim.sim_collect.executor import RATE_KEYS, run_execution, run_trial, trial_draw
+from graspprim.sim_collect.executor import RATE_KEYS, run_execution, run_trial, trial_draw, trial_view
 from graspprim.sim_collect.policies import (
     FirstContactPolicy,
     FixedAnglePolicy,
@@ -24,7 +24,7 @@ from graspprim.sim_collect.policies import (
 )
 
 POLICY_KEYS = {*RATE_KEYS, "n_trials", "mean_stop_angle_deg", "mean_frames_to_stop", "mean_time_to_grasp_s",
-               "mean_cup_deform_rate", "policy", "per_object", "seen", "unseen"}
+               "mean_cup_deform_rate", "view_rule_agreement", "policy", "per_object", "seen", "unseen"}
 TABLE = {"fingertip": 12, "palm": 20, "wrapping": 14}
 
 
@@ -76,12 +76,12 @@ def test_never_crushes_a_fragile_object(full_run):
 
 
 def test_summary_keys(full_run):
-    assert set(full_run) == {"config", "policies", "trials"}
+    assert set(full_run) == {"config", "policies", "trials", "cups"}
+    assert full_run["cups"] is None  # no soft cup in this run
     assert list(full_run["policies"]) == ["oracle", "never", "first-contact", "fixed-angle", "model:dt"]
     for p in full_run["policies"].values():
         assert set(p) == POLICY_KEYS
-        assert abs(p["success_rate"] + p["drop_rate"] + p["crush_rate"] - 1.0) < 1e-9
-        assert p["slip_rate"] == 0.0
+        assert abs(p["success_rate"] + p["drop_rate"] + p["crush_rate"] + p["slip_rate"] - 1.0) < 1e-9
         assert [r["object"] for r in p["per_object"]] == ["tissue_box", "gas_pouch", "book"]
         assert [r["split"] for r in p["per_object"]] == ["seen", "seen", "unseen"]
         assert p["seen"]["n_trials"] == 2 and p["unseen"]["n_trials"] == 1
@@ -158,7 +158,7 @@ def test_cli_writes_summary_and_chart(tmp_path, models):
     app.command()(execute)
     result = CliRunner().invoke(app, ["--object", "book", "--trials", "1", "--seed", "1", "--out", str(tmp_path),
                                       "--policy", "never", "--policy", "model:dt", "--models", str(models),
-                                      "--json"])
+                                      "--frames", "0", "--json"])
     assert result.exit_code == 0, result.output
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert list(summary["policies"]) == ["never", "model:dt"]
@@ -180,6 +180,14 @@ def test_service_policy_matches_the_in_process_model(catalog, models):
         remote = run_trial(spec, make_policy("service:dt", service=f"http://127.0.0.1:{port}"), trial_draw(5, 0, 0))
         assert remote.policy == "service:dt"
         assert {**local.__dict__, "policy": None} == {**remote.__dict__, "policy": None}
+        for name in ("book", "tissue_box"):  # the grasp from the view: POST /v1/grasp as in process
+            spec = find_object(catalog, name)
+            here = trial_view(spec, trial_draw(1, 0, 0), 1, 0, 0)
+            there = trial_view(spec, trial_draw(1, 0, 0), 1, 0, 0, service=f"http://127.0.0.1:{port}")
+            assert there.primitive == here.primitive and there.n_points == here.n_points
+            assert there.candidate["width"] == pytest.approx(here.candidate["width"], abs=1e-3)
+        with pytest.raises(ConfigError, match="cannot POST"):
+            trial_view(spec, trial_draw(1, 0, 0), 1, 0, 0, service="http://127.0.0.1:1")
         with pytest.raises(ConfigError, match="cannot open"):
             make_policy("service:dt", service="http://127.0.0.1:1").reset()
     finally:
