@@ -22,6 +22,7 @@ app = typer.Typer(
 
 def _register() -> None:
     """Attach the sub-commands each subpackage defines in its own ``cli`` module."""
+    from graspprim import demo as demo_cli
     from graspprim.dataset import cli as dataset_cli
     from graspprim.features import cli as features_cli
     from graspprim.models import cli as models_cli
@@ -38,7 +39,7 @@ def _register() -> None:
     app.command("report", help=report_cli.report.__doc__)(report_cli.report)
     app.command("serve", help=service_cli.serve.__doc__)(service_cli.serve)
     app.command("execute", help=execute_cli.execute.__doc__)(execute_cli.execute)
-    app.command("demo", help=sim_cli.demo.__doc__)(sim_cli.demo)
+    app.command("demo", help=demo_cli.demo.__doc__)(demo_cli.demo)
     app.add_typer(dataset_cli.app, name="dataset", help="Inspect a collected dataset (info).")
     app.add_typer(planners_cli.app, name="plan", help="Run a geometric planner of papers 000-003 (--json).")
 

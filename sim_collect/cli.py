@@ -1,37 +1,12 @@
-"""Command-line jobs of the simulation package: ``graspprim grasp`` and ``graspprim demo``."""
+"""Command-line jobs of the simulation package: ``graspprim grasp`` and ``graspprim collect``."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import typer
 
-from graspprim.sim_collect.hand_config import ANGLE_BIN_DEG
-
 OBJECTS_HELP = "Object catalog YAML (default: the shipped catalog, sim_collect/objects/default.yaml)."
-DEMO_OBJECTS = (("apple", "wrapping"), ("paper_cup_70", "wrapping"), ("book", "palm"))
-
-
-def _sweep(spec, primitive: str, seed: int, step_deg: float = ANGLE_BIN_DEG):
-    """Close in ``step_deg`` steps, branching a lift-and-hold trial at each; first hold wins."""
-    from graspprim.sim_collect.env import GraspEnv
-    from graspprim.sim_collect.holding import OUTCOME_HOLD, try_hold
-
-    env = GraspEnv(spec, primitive, seed=seed)
-    env.reset()
-    trials = []
-    angle = 0.0
-    while angle <= 180.0:
-        env.close_to(angle)
-        snap = env.save_state()
-        result = try_hold(env)
-        trials.append((angle, result))
-        if result.outcome == OUTCOME_HOLD:
-            return env, trials  # env is left holding the object up in the air
-        env.restore_state(snap)
-        angle += step_deg
-    return env, trials
 
 
 def grasp(
@@ -63,39 +38,6 @@ def grasp(
 
         save_montage([render_rgb(env.model, env.data, lookat=(0, 0, 0.15))], [f"{spec.name}: {result.name}"], png)
         typer.echo(f"wrote {png}")
-
-
-def demo(
-    out: Path = typer.Option(Path("demo_out"), help="Folder for the demo's outputs."),
-    objects: Path = typer.Option(None, "--objects", help=OBJECTS_HELP),
-    seed: int = typer.Option(0, help="Seed of the executions' randomisation."),
-) -> None:
-    """The main job, end to end: grasp three catalog objects, stopping at the first angle bin that holds."""
-    from rich.console import Console
-    from rich.progress import track
-    from rich.table import Table
-
-    from graspprim.sim_collect.catalog import find_object, load_catalog
-    from graspprim.sim_collect.render import render_rgb, save_montage
-
-    catalog = load_catalog(objects)
-    table = Table(title="Soft-hand grasps: first motor angle that holds (5 deg bins)")
-    for col in ("object", "primitive", "stop A (deg)", "outcomes by bin", "slip (mm)", "squeeze (N)", "deform rate"):
-        table.add_column(col)
-    images, titles = [], []
-    for name, primitive in track(DEMO_OBJECTS, description="grasping"):
-        env, trials = _sweep(find_object(catalog, name), primitive, seed)
-        angle, res = trials[-1]
-        codes = "".join(r.name[0] for _, r in trials)
-        table.add_row(name, primitive, f"{angle:.0f}" if res.name == "hold" else "none", codes,
-                      f"{res.slip_m * 1000:.1f}", f"{res.max_squeeze_n:.2f}", f"{res.max_deform_rate:.3f}")
-        images.append(render_rgb(env.model, env.data, lookat=(0, 0, 0.15)))
-        titles.append(f"{name} ({primitive}): {res.name} at A={angle:.0f} deg")
-    console = Console(width=None if sys.stdout.isatty() else 150)  # pipes and CI logs get the whole table
-    console.print(table)
-    console.print("outcomes by bin: d = drop/slip, h = hold, c = crush (one letter per 5 deg bin from 0 deg)")
-    png = save_montage(images, titles, out / "demo_grasps.png")
-    console.print(f"wrote {png}")
 
 
 def collect(

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+from functools import partial
 from importlib import resources
 from pathlib import Path
 
@@ -109,6 +110,8 @@ def execute(
                                "hold) with the best non-oracle policy; 0: none."),
     api_key_env: str = typer.Option(None, "--api-key-env", help="Environment variable holding the service's "
                                     "API key (sent as X-API-Key)."),
+    workers: int = typer.Option(1, "--workers", min=1, help="Processes executing objects in parallel (same "
+                                "trials and results as one)."),
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON instead of a table."),
 ) -> None:
     """Closed-loop execution: see, close until each policy says stop, lift 10 cm, hold 2 s, score; same trials.
@@ -124,7 +127,7 @@ def execute(
     from graspprim.sim_collect.execute_report import write_report
     from graspprim.sim_collect.executor import run_execution
     from graspprim.sim_collect.grasp_frames import best_policy, render_grasp_frames
-    from graspprim.sim_collect.policies import make_policy
+    from graspprim.sim_collect.policies import FixedAnglePolicy, make_policies, make_policy
 
     seen, unseen = _select_objects(experiment, objects, unseen_objects, only)
     trials = trials or DEFAULT_TRIALS[experiment]
@@ -134,6 +137,9 @@ def execute(
         if not api_key:
             raise ConfigError(f"--api-key-env {api_key_env}: the environment variable is unset or empty")
     policies = [make_policy(p, models=models, dataset=dataset, service=service, api_key=api_key) for p in policy]
+    fixed = next((p.table for p in policies if isinstance(p, FixedAnglePolicy)), None)  # tuned once, here
+    factory = partial(make_policies, tuple(policy), models=models, fixed_angle_table=fixed, service=service,
+                      api_key=api_key)
     total = (len(seen) + len(unseen)) * trials * len(policies)
     console = Console(stderr=True)
     with Progress(TextColumn("[bold]execute"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
@@ -144,7 +150,8 @@ def execute(
             bar.update(task, advance=1, description=f"{row.policy} {row.object}#{row.trial}: {row.outcome}")
 
         summary = run_execution(seen, trials, seed, policies, unseen=unseen or None, primitive=primitive,
-                                grasp=grasp, service=service, api_key=api_key, progress=tick)
+                                grasp=grasp, service=service, api_key=api_key, progress=tick, workers=workers,
+                                policy_factory=factory)
     summary["config"]["experiment"] = experiment
     rendered = []
     if frames:

@@ -15,7 +15,9 @@ Policies run in process or, as ``service:<name>``, over a running service's WebS
 
 from __future__ import annotations
 
+import multiprocessing
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -25,6 +27,7 @@ from graspprim.sim_collect.catalog import ObjectSpec
 from graspprim.sim_collect.cup_experiment import cup_block
 from graspprim.sim_collect.env import GraspEnv, Randomization
 from graspprim.sim_collect.errors import ConfigError
+from graspprim.sim_collect.execute_summary import OUTCOMES, RATE_KEYS, policy_block
 from graspprim.sim_collect.grasp_view import GRASP_SOURCES, ViewGrasp, choose_grasp, view_cloud
 from graspprim.sim_collect.hand_config import MOTOR_ANGLE_MAX_DEG, HandConfig
 from graspprim.sim_collect.holding import OUTCOME_CRUSH, OUTCOME_HOLD, HoldResult, HoldTrial, try_hold
@@ -34,10 +37,6 @@ from graspprim.sim_collect.rule import rule_primitive
 __all__ = ["EXECUTION_TRIAL", "OUTCOMES", "RATE_KEYS", "TrialResult", "classify_outcome", "run_execution",
            "run_trial", "trial_draw", "trial_view"]
 
-#: Outcome names of a trial.
-OUTCOMES = ("success", "drop", "slip", "crush")
-#: The rate keys of every summary block.
-RATE_KEYS = ("success_rate", "drop_rate", "crush_rate", "slip_rate")
 #: The lift-and-hold every trial is scored with.
 EXECUTION_TRIAL = HoldTrial(hold_s=2.0)
 #: Called with the trial's environment at ``"stop"`` (before the lift) and ``"hold"`` (after the hold).
@@ -191,42 +190,56 @@ def run_trial(spec: ObjectSpec, policy: Policy, draw: Randomization, primitive: 
         deform_rate=float(result.max_deform_rate) if spec.soft else None)
 
 
-def _rates(rows: list[TrialResult]) -> dict[str, Any]:
-    n = len(rows)
-    if n == 0:
-        return {"n_trials": 0, **{k: None for k in RATE_KEYS}}
-    count = {o: sum(r.outcome == o for r in rows) for o in OUTCOMES}
-    cups = [r.deform_rate for r in rows if r.deform_rate is not None]
-    viewed = [r.view_matches_rule for r in rows if r.view_matches_rule is not None]
-    return {
-        "n_trials": n,
-        **{f"{o}_rate": count[o] / n for o in ("success", "drop", "crush", "slip")},
-        "mean_stop_angle_deg": float(np.mean([r.stop_angle_deg for r in rows])),
-        "mean_frames_to_stop": float(np.mean([r.frames_to_stop for r in rows])),
-        "mean_time_to_grasp_s": float(np.mean([r.time_to_grasp_s for r in rows])),
-        "mean_cup_deform_rate": float(np.mean(cups)) if cups else None,
-        "view_rule_agreement": float(np.mean(viewed)) if viewed else None,
-    }
+@dataclass(frozen=True)
+class _ObjectJob:
+    """Every trial of one object under every policy: the unit of work of a run (and of a worker process)."""
+
+    trials: int
+    seed: int
+    primitive: str | None
+    grasp: str
+    hand: HandConfig | None
+    hold: HoldTrial
+    service: str | None
+    api_key: str | None
+
+    def run(self, k: int, spec: ObjectSpec, split: str, policies: Sequence[Policy],
+            progress: Callable[[TrialResult], None] | None = None) -> list[TrialResult]:
+        rows = []
+        for j in range(self.trials):
+            draw = trial_draw(self.seed, k, j)
+            view, chosen, source = None, self.primitive, "fixed" if self.primitive else self.grasp
+            if self.primitive is None and self.grasp == "view":
+                view = trial_view(spec, draw, self.seed, k, j, hand=self.hand, service=self.service,
+                                  api_key=self.api_key)
+                chosen = view.primitive  # None (no candidate): the rule's
+                source = "view" if chosen else "rule"
+            for policy in policies:
+                rows.append(run_trial(spec, policy, draw, primitive=chosen, hand=self.hand, hold=self.hold, trial=j,
+                                      split=split, view=view, grasp_source=source))
+                if progress is not None:
+                    progress(rows[-1])
+        return rows
 
 
-def _policy_block(policy: Policy, rows: list[TrialResult], entries, unseen: bool) -> dict[str, Any]:
-    per_object = []
-    for spec, split in entries:
-        sub = [r for r in rows if r.object == spec.name and r.split == split]
-        primitives = sorted({r.primitive for r in sub})
-        per_object.append({"object": spec.name, "category": spec.category, "split": split,
-                           "primitive": primitives[0] if len(primitives) == 1 else "/".join(primitives),
-                           "rule_primitive": sub[0].rule_primitive, **_rates(sub)})
-    return {**_rates(rows), "policy": policy.describe(), "per_object": per_object,
-            "seen": _rates([r for r in rows if r.split == "seen"]),
-            "unseen": _rates([r for r in rows if r.split == "unseen"]) if unseen else None}
+_WORKER_POLICIES: list[Policy] = []
+
+
+def _init_worker(policy_factory: Callable[[], list[Policy]]) -> None:
+    _WORKER_POLICIES[:] = policy_factory()
+
+
+def _run_in_worker(job: _ObjectJob, k: int, spec: ObjectSpec, split: str):
+    rows = job.run(k, spec, split, _WORKER_POLICIES)
+    return rows, {p.name: p.describe() for p in _WORKER_POLICIES}
 
 
 def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policies: Sequence[Policy],
                   unseen: Sequence[ObjectSpec] | None = None, primitive: str | None = None,
                   grasp: str = "view", hand: HandConfig | None = None, hold: HoldTrial = EXECUTION_TRIAL,
                   service: str | None = None, api_key: str | None = None,
-                  progress: Callable[[TrialResult], None] | None = None) -> dict[str, Any]:
+                  progress: Callable[[TrialResult], None] | None = None, workers: int = 1,
+                  policy_factory: Callable[[], list[Policy]] | None = None) -> dict[str, Any]:
     """Run every policy on the same trials and summarise.
 
     Args:
@@ -240,7 +253,10 @@ def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policie
         grasp: ``view`` (the depth view's best candidate's primitive) or ``rule`` (the width/thickness rule).
         service: base URL of a running service: the view's grasp is asked of its ``POST /v1/grasp``.
         api_key: the service's API key.
-        progress: called after each policy's trial.
+        progress: called after each policy's trial (with ``workers > 1``: as each object's trials complete).
+        workers: processes executing objects in parallel (the rows and the summary are the same as with one).
+        policy_factory: picklable zero-argument callable building the same policies in each worker process
+            (needed with ``workers > 1``; ``policies`` then only name them).
 
     Returns:
         ``{"config", "policies", "trials", "cups"}``: ``policies[name]`` has ``success_rate``, ``drop_rate``,
@@ -261,23 +277,30 @@ def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policie
     entries = [(o, "seen") for o in objects] + [(o, "unseen") for o in (unseen or [])]
     if not entries:
         raise ConfigError("no objects to execute")
-    rows: list[TrialResult] = []
-    for k, (spec, split) in enumerate(entries):
-        for j in range(trials):
-            draw = trial_draw(seed, k, j)
-            view, chosen, source = None, primitive, "fixed" if primitive else grasp
-            if primitive is None and grasp == "view":
-                view = trial_view(spec, draw, seed, k, j, hand=hand, service=service, api_key=api_key)
-                chosen = view.primitive  # None (no candidate): the rule's
-                source = "view" if chosen else "rule"
-            for policy in policies:
-                row = run_trial(spec, policy, draw, primitive=chosen, hand=hand, hold=hold, trial=j, split=split,
-                                view=view, grasp_source=source)
-                rows.append(row)
-                if progress is not None:
-                    progress(row)
-    summary_policies = {p.name: _policy_block(p, [r for r in rows if r.policy == p.name], entries, bool(unseen))
-                        for p in policies}
+    job = _ObjectJob(trials=trials, seed=seed, primitive=primitive, grasp=grasp, hand=hand, hold=hold,
+                     service=service, api_key=api_key)
+    per_entry: list[list[TrialResult]] = [[] for _ in entries]
+    described = {p.name: p.describe() for p in policies}
+    if workers <= 1:
+        for k, (spec, split) in enumerate(entries):
+            per_entry[k] = job.run(k, spec, split, policies, progress)
+        described = {p.name: p.describe() for p in policies}
+    else:
+        if policy_factory is None:
+            raise ConfigError("workers > 1 needs a policy_factory (each worker process builds its own policies)")
+        ctx = multiprocessing.get_context("spawn")  # MuJoCo and torch state must not be forked
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
+                                 initargs=(policy_factory,)) as pool:
+            futures = {pool.submit(_run_in_worker, job, k, spec, split): k for k, (spec, split) in enumerate(entries)}
+            for future in as_completed(futures):
+                per_entry[futures[future]], worker_described = future.result()
+                described.update(worker_described)
+                for row in per_entry[futures[future]]:
+                    if progress is not None:
+                        progress(row)
+    rows = [row for entry_rows in per_entry for row in entry_rows]
+    summary_policies = {p.name: policy_block(described[p.name], [r for r in rows if r.policy == p.name],
+                                              entries, bool(unseen)) for p in policies}
     config = {"seed": seed, "trials_per_object": trials, "hold": asdict(hold), "grasp": grasp,
               "primitive": primitive or grasp, "objects": [o.name for o in objects],
               "unseen_objects": [o.name for o in (unseen or [])], "policies": names}

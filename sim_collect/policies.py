@@ -28,7 +28,7 @@ from graspprim.sim_collect.errors import ConfigError
 from graspprim.sim_collect.holding import OUTCOME_HOLD, HoldTrial, try_hold
 
 __all__ = ["POLICY_KINDS", "FirstContactPolicy", "FixedAnglePolicy", "ModelPolicy", "NeverPolicy",
-           "OraclePolicy", "Policy", "ServicePolicy", "make_policy", "tune_fixed_angle"]
+           "OraclePolicy", "Policy", "ServicePolicy", "make_policies", "make_policy", "tune_fixed_angle"]
 
 #: Policy names :func:`make_policy` accepts (``model:<name>`` takes an artifact folder name).
 POLICY_KINDS = ("model:<name>", "fixed-angle", "first-contact", "oracle", "never", "service:<name>")
@@ -298,3 +298,8 @@ def make_policy(spec: str, models: Path | None = None, fixed_angle_table: dict[s
     if spec == "never":
         return NeverPolicy()
     raise ConfigError(f"unknown policy {spec!r}; allowed: {', '.join(POLICY_KINDS)}")
+
+
+def make_policies(specs: tuple[str, ...], **kwargs: Any) -> list[Policy]:
+    """:func:`make_policy` for each name (a picklable factory for worker processes, via ``functools.partial``)."""
+    return [make_policy(spec, **kwargs) for spec in specs]

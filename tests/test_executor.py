@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from functools import partial
 
 import numpy as np
 import pandas as pd
@@ -19,6 +20,7 @@ from graspprim.sim_collect.policies import (
     FirstContactPolicy,
     FixedAnglePolicy,
     NeverPolicy,
+    make_policies,
     make_policy,
     tune_fixed_angle,
 )
@@ -136,6 +138,18 @@ def test_same_seed_same_summary(catalog):
     assert a == b
     assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
     assert once(4)["trials"] != a["trials"]
+
+
+def test_two_worker_processes_give_the_same_summary(catalog):
+    """Objects run in parallel worker processes: the same rows, in the same order, as one process."""
+    objects = [find_object(catalog, n) for n in ("book", "apple")]
+    names = ("never", "first-contact")
+    serial = run_execution(objects, 1, 5, make_policies(names), grasp="rule")
+    parallel = run_execution(objects, 1, 5, make_policies(names), grasp="rule", workers=2,
+                             policy_factory=partial(make_policies, names))
+    assert json.dumps(parallel, sort_keys=True) == json.dumps(serial, sort_keys=True)
+    with pytest.raises(ConfigError, match="policy_factory"):
+        run_execution(objects, 1, 5, make_policies(names), workers=2)
 
 
 def test_bad_policy_name_names_the_allowed_values(models):
