@@ -25,6 +25,7 @@ from graspprim.sim_collect.hand_model import HAND_GEOM_GROUP
 from graspprim.sim_collect.oracle import FrameLabels, label_execution
 from graspprim.sim_collect.primitives import PRIMITIVES
 from graspprim.sim_collect.rule import rule_primitive
+from graspprim.sim_collect.scene import FIXTURE_GEOM_GROUP
 
 PRIMITIVE_MIXES = ("rule", "all")
 
@@ -107,8 +108,9 @@ def _frame_columns(obs: list[Observation], labels: FrameLabels) -> dict[str, np.
     }
 
 
-# The camera skips the hand's geom group: the view is of the object on the table, as before an approach.
-CAMERA = DepthCameraConfig(geomgroup=tuple(0 if g == HAND_GEOM_GROUP else 1 for g in range(6)))
+# The camera skips the hand's and the stand's geom groups: the view is of the object alone on the table, as
+# the paper's selection starts from the segmented object.
+CAMERA = DepthCameraConfig(geomgroup=tuple(0 if g in (HAND_GEOM_GROUP, FIXTURE_GEOM_GROUP) else 1 for g in range(6)))
 
 
 def view_geometry(env: GraspEnv, rng: np.random.Generator) -> dict[str, float]:

@@ -18,6 +18,7 @@ from graspprim.sim_collect.errors import ConfigError
 from graspprim.sim_collect.hand_config import HandConfig
 from graspprim.sim_collect.hand_model import (
     hand_actuators_xml,
+    hand_assets_xml,
     hand_body_xml,
     hand_defaults_xml,
     hand_sensors_xml,
@@ -27,6 +28,7 @@ from graspprim.sim_collect.hand_model import (
 OBJECT_BODY = "object"
 APPROACHES = ("top", "side")
 CAMERA_PROXY_GROUP = 3
+FIXTURE_GEOM_GROUP = 1  # the stand: rendered, but not seen by the depth camera (the object view is segmented)
 CUP_FLEX = "cup"
 STANDING_FLAT_MAX_THICKNESS = 0.04  # m; thinner boxes standing on edge get a stand
 
@@ -156,12 +158,33 @@ def _stand_xml(spec: ObjectSpec, hand: HandConfig) -> str:
     for k, cx in enumerate((-bx, bx)):
         parts.append(
             f'<geom name="stand_{k}" type="box" size="0.01 {gap + 0.006:.4f} {h / 2:.4f}" pos="{cx:.4f} 0 {h / 2:.4f}"'
-            ' friction="0.3" rgba="0.4 0.4 0.45 1"/>')
+            f' group="{FIXTURE_GEOM_GROUP}" friction="0.3" rgba="0.4 0.4 0.45 1"/>')
         for j, sy in enumerate((1, -1)):
             parts.append(
                 f'<geom name="stand_{k}_rail{j}" type="box" size="0.01 0.003 0.006"'
-                f' pos="{cx:.4f} {sy * (gap + 0.003):.4f} {h + 0.006:.4f}" friction="0.05" rgba="0.4 0.4 0.45 1"/>')
-    return "\n    " + "\n    ".join(parts)
+                f' pos="{cx:.4f} {sy * (gap + 0.003):.4f} {h + 0.006:.4f}" group="{FIXTURE_GEOM_GROUP}"'
+                ' friction="0.05" rgba="0.4 0.4 0.45 1"/>')
+    return "\n      " + "\n      ".join(parts)
+
+
+FINGERTIP_TABLE_FRICTION = 0.2
+
+
+def _fingertip_table_contacts_xml() -> str:
+    """The fingertips slide on the table with a low friction (a smooth nail, not the table's 0.6).
+
+    To pinch a toothpick lying on the table the fingertip pads must close at table height, so the
+    tips brush the table as they sweep inward. With MuJoCo's default max-of-two friction the table's
+    0.6 would make them stick and jam; explicit pairs replace the tip-table contacts.
+    """
+    lines = ["  <contact>"]
+    for side in ("left", "right"):
+        lines.append(f'    <exclude body1="world" body2="{side}_tip"/>')
+        for part in ("link", "pad"):
+            lines.append(f'    <pair geom1="table" geom2="{side}_tip_{part}" condim="3" '
+                         f'friction="{FINGERTIP_TABLE_FRICTION} {FINGERTIP_TABLE_FRICTION} 0.005 0.0001 0.0001"/>')
+    lines.append("  </contact>")
+    return "\n".join(lines)
 
 
 def scene_xml(spec: ObjectSpec, hand: HandConfig | None = None, options: SceneOptions | None = None) -> str:
@@ -191,7 +214,10 @@ def scene_xml(spec: ObjectSpec, hand: HandConfig | None = None, options: SceneOp
         z0 += support_height(spec, hand) if needs_slot(spec) else 0.0
         obj = (f'<body name="{OBJECT_BODY}" pos="{ox} {oy} {z0 + 0.0005:.5f}" euler="0 0 {opt.object_yaw_deg}">\n'
                f'      <freejoint name="object_free"/>\n      {geom}\n    </body>')
-    fixture = _stand_xml(spec, hand) if needs_slot(spec) else ""
+    fixture = ""
+    if needs_slot(spec):  # the stand holds the object where it stands: it shares the object's pose error
+        fixture = (f'\n    <body name="stand" pos="{ox} {oy} 0" euler="0 0 {opt.object_yaw_deg}">'
+                   f'{_stand_xml(spec, hand)}\n    </body>')
     return f"""<mujoco model="grasp_{spec.name}">
   <compiler angle="degree" autolimits="true"/>
   <option timestep="{opt.timestep}" integrator="{integrator}" cone="elliptic" impratio="10"/>
@@ -205,6 +231,7 @@ def scene_xml(spec: ObjectSpec, hand: HandConfig | None = None, options: SceneOp
     <texture name="grid" type="2d" builtin="checker" rgb1="0.3 0.32 0.35" rgb2="0.4 0.42 0.45" width="256" height="256"/>
     <material name="table" texture="grid" texrepeat="8 8"/>
     {_assets_xml(spec)}
+    {hand_assets_xml(hand)}
   </asset>
   <worldbody>
     <light pos="0.3 -0.4 1.0" dir="-0.3 0.4 -1" diffuse="0.8 0.8 0.8"/>
@@ -212,6 +239,7 @@ def scene_xml(spec: ObjectSpec, hand: HandConfig | None = None, options: SceneOp
     <camera name="overview" pos="0.45 -0.45 0.38" xyaxes="0.707 0.707 0 -0.3 0.3 0.9"/>
     {obj}{fixture}{hand_body_xml(hand, opt.approach)}
   </worldbody>
+{_fingertip_table_contacts_xml()}
 {hand_tendons_xml(hand)}
 {hand_actuators_xml(hand)}
 {hand_sensors_xml(OBJECT_BODY)}

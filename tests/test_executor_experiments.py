@@ -90,10 +90,11 @@ def test_view_primitive_is_executed_and_recorded(catalog):
     assert trial_view(find_object(catalog, "book"), trial_draw(0, 0, 0), 0, 0, 0).primitive == "palm"
     assert trial_view(find_object(catalog, "tissue_box"), trial_draw(0, 0, 0), 0, 0, 0).primitive == "wrapping"
     view = run_execution([phone, marble], 1, 0, [NeverPolicy()])["trials"]
-    assert view[0]["view_primitive"] == view[0]["primitive"] == "wrapping"  # seen from the camera: wide
-    assert view[0]["rule_primitive"] == "palm" and view[0]["view_matches_rule"] is False
+    # the stand is not part of the segmented view: the 8 mm phone is seen thin, as the rule has it
+    assert view[0]["view_primitive"] == view[0]["primitive"] == "palm"
+    assert view[0]["rule_primitive"] == "palm" and view[0]["view_matches_rule"] is True
     assert view[0]["grasp_source"] == "view" and view[0]["view_points"] > 1000
-    assert view[0]["view_candidate"]["primitive"] == "wrapping" and view[0]["view_centre_error_m"] < 0.02
+    assert view[0]["view_candidate"]["width"] < 0.02 and view[0]["view_centre_error_m"] < 0.02
     assert view[1]["view_primitive"] is None and view[1]["grasp_source"] == "rule"  # too small to segment
     assert view[1]["primitive"] == "fingertip"
     rule = run_execution([phone], 1, 0, [NeverPolicy()], grasp="rule")["trials"][0]

@@ -76,8 +76,10 @@ def test_closing_well_lifts_a_block_and_open_hand_drops_it(catalog):
 
 
 def test_suction_turns_a_weak_grip_into_a_hold(catalog):
-    spec = replace(find_object(catalog, "tissue_box"), mass=0.15)
-    angles = [60.0, 70.0, 80.0]
+    # The fingertip pads resist twisting (condim 4), so friction alone holds a 150 g box from 60 deg;
+    # a 300 g box is held by friction alone only from ~115 deg, where the tip cups have sealed.
+    spec = replace(find_object(catalog, "tissue_box"), mass=0.3)
+    angles = [100.0, 105.0, 110.0, 115.0]
     with_suction = _outcomes(GraspEnv(spec, "wrapping", randomization=NEUTRAL, suction=True), angles)
     without = _outcomes(GraspEnv(spec, "wrapping", randomization=NEUTRAL, suction=False), angles)
     weak = [a for a, s, n in zip(angles, with_suction, without, strict=True)

@@ -14,6 +14,9 @@
       <default class="pad">
         <geom type="box" rgba="0.2 0.45 0.85 1" friction="0.1 0.005 0.0001" density="1100"
               solref="0.006 1" solimp="0.9 0.97 0.002" group="2"/>
+        <default class="tip_pad">
+          <geom solref="0.004 1" solimp="0.95 0.99 0.0005" solmix="100" condim="4"/>
+        </default>
       </default>
       <default class="touch">
         <site type="box" rgba="1 0.3 0.2 0.25" group="4"/>
@@ -24,6 +27,8 @@
     <texture name="grid" type="2d" builtin="checker" rgb1="0.3 0.32 0.35" rgb2="0.4 0.42 0.45" width="256" height="256"/>
     <material name="table" texture="grid" texrepeat="8 8"/>
     <mesh name="object_mesh" vertex="0.03065 0.00000 0.00000 0.02961 0.00793 0.00000 0.02654 0.01533 0.00000 0.02167 0.02167 0.00000 0.01533 0.02654 0.00000 0.00793 0.02961 0.00000 0.00000 0.03065 0.00000 -0.00793 0.02961 0.00000 -0.01532 0.02654 0.00000 -0.02167 0.02167 0.00000 -0.02654 0.01533 0.00000 -0.02961 0.00793 0.00000 -0.03065 0.00000 0.00000 -0.02961 -0.00793 0.00000 -0.02654 -0.01532 0.00000 -0.02167 -0.02167 0.00000 -0.01533 -0.02654 0.00000 -0.00793 -0.02961 0.00000 -0.00000 -0.03065 0.00000 0.00793 -0.02961 0.00000 0.01532 -0.02654 0.00000 0.02167 -0.02167 0.00000 0.02654 -0.01533 0.00000 0.02961 -0.00793 0.00000 0.03065 0.00000 0.09600 0.02961 0.00793 0.09600 0.02654 0.01533 0.09600 0.02167 0.02167 0.09600 0.01533 0.02654 0.09600 0.00793 0.02961 0.09600 0.00000 0.03065 0.09600 -0.00793 0.02961 0.09600 -0.01532 0.02654 0.09600 -0.02167 0.02167 0.09600 -0.02654 0.01533 0.09600 -0.02961 0.00793 0.09600 -0.03065 0.00000 0.09600 -0.02961 -0.00793 0.09600 -0.02654 -0.01532 0.09600 -0.02167 -0.02167 0.09600 -0.01533 -0.02654 0.09600 -0.00793 -0.02961 0.09600 -0.00000 -0.03065 0.09600 0.00793 -0.02961 0.09600 0.01532 -0.02654 0.09600 0.02167 -0.02167 0.09600 0.02654 -0.01533 0.09600 0.02961 -0.00793 0.09600"/>
+    <mesh name="left_tip_link" vertex="-0.00600 -0.01500 0.00000 0.00600 -0.01500 0.00000 0.00600 -0.01500 -0.03000 -0.00600 -0.01500 -0.02500 -0.00600 0.01500 0.00000 0.00600 0.01500 0.00000 0.00600 0.01500 -0.03000 -0.00600 0.01500 -0.02500"/>
+    <mesh name="right_tip_link" vertex="0.00600 -0.01500 0.00000 -0.00600 -0.01500 0.00000 -0.00600 -0.01500 -0.03000 0.00600 -0.01500 -0.02500 0.00600 0.01500 0.00000 -0.00600 0.01500 0.00000 -0.00600 0.01500 -0.03000 0.00600 0.01500 -0.02500"/>
   </asset>
   <worldbody>
     <light pos="0.3 -0.4 1.0" dir="-0.3 0.4 -1" diffuse="0.8 0.8 0.8"/>
@@ -56,8 +61,7 @@
       <body name="left_proximal" pos="-0.0200 0 0" euler="0 25.0 0" gravcomp="1">
         <joint name="left_j1" axis="0 -1 0" stiffness="0.05" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="left_proximal_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
+        <geom name="left_proximal_link" class="link" size="0.006 0.015 0.0160" pos="0 0 -0.0160"/>
         <geom name="left_proximal_pad" class="pad" size="0.0015 0.013 0.01"
               pos="0.0075 0 -0.0160"/>
         <site name="left_proximal_touch" class="touch" size="0.004 0.015 0.0115"
@@ -65,8 +69,7 @@
       <body name="left_middle" pos="0 0 -0.0320" gravcomp="1">
         <joint name="left_j2" axis="0 -1 0" stiffness="0.1" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="left_middle_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
+        <geom name="left_middle_link" class="link" size="0.006 0.015 0.0160" pos="0 0 -0.0160"/>
         <geom name="left_middle_pad" class="pad" size="0.0015 0.013 0.01"
               pos="0.0075 0 -0.0160"/>
         <site name="left_middle_touch" class="touch" size="0.004 0.015 0.0115"
@@ -74,8 +77,7 @@
       <body name="left_distal" pos="0 0 -0.0320" gravcomp="1">
         <joint name="left_j3" axis="0 -1 0" stiffness="0.3" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="left_distal_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
+        <geom name="left_distal_link" class="link" size="0.006 0.015 0.0160" pos="0 0 -0.0160"/>
         <geom name="left_distal_pad" class="pad" size="0.0015 0.013 0.01"
               pos="0.0075 0 -0.0160"/>
         <site name="left_distal_touch" class="touch" size="0.004 0.015 0.0115"
@@ -83,12 +85,11 @@
       <body name="left_tip" pos="0 0 -0.0320" gravcomp="1">
         <joint name="left_j4" axis="0 -1 0" stiffness="0.6" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="left_tip_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
-        <geom name="left_tip_pad" class="pad" size="0.0015 0.013 0.01"
-              pos="0.0075 0 -0.0210"/>
+        <geom name="left_tip_link" class="link" type="mesh" mesh="left_tip_link"/>
+        <geom name="left_tip_pad" class="tip_pad" size="0.00342 0.013 0.01"
+              pos="0.00700 0 -0.02162" euler="0 8.0 0"/>
         <site name="left_tip_touch" class="touch" size="0.004 0.015 0.014"
-              pos="0.0085 0 -0.0210"/>
+              pos="0.00990 0 -0.02203" euler="0 8.0 0"/>
       </body>
       </body>
       </body>
@@ -96,8 +97,7 @@
       <body name="right_proximal" pos="0.0200 0 0" euler="0 -25.0 0" gravcomp="1">
         <joint name="right_j1" axis="0 1 0" stiffness="0.05" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="right_proximal_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
+        <geom name="right_proximal_link" class="link" size="0.006 0.015 0.0160" pos="0 0 -0.0160"/>
         <geom name="right_proximal_pad" class="pad" size="0.0015 0.013 0.01"
               pos="-0.0075 0 -0.0160"/>
         <site name="right_proximal_touch" class="touch" size="0.004 0.015 0.0115"
@@ -105,8 +105,7 @@
       <body name="right_middle" pos="0 0 -0.0320" gravcomp="1">
         <joint name="right_j2" axis="0 1 0" stiffness="0.1" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="right_middle_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
+        <geom name="right_middle_link" class="link" size="0.006 0.015 0.0160" pos="0 0 -0.0160"/>
         <geom name="right_middle_pad" class="pad" size="0.0015 0.013 0.01"
               pos="-0.0075 0 -0.0160"/>
         <site name="right_middle_touch" class="touch" size="0.004 0.015 0.0115"
@@ -114,8 +113,7 @@
       <body name="right_distal" pos="0 0 -0.0320" gravcomp="1">
         <joint name="right_j3" axis="0 1 0" stiffness="0.3" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="right_distal_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
+        <geom name="right_distal_link" class="link" size="0.006 0.015 0.0160" pos="0 0 -0.0160"/>
         <geom name="right_distal_pad" class="pad" size="0.0015 0.013 0.01"
               pos="-0.0075 0 -0.0160"/>
         <site name="right_distal_touch" class="touch" size="0.004 0.015 0.0115"
@@ -123,12 +121,11 @@
       <body name="right_tip" pos="0 0 -0.0320" gravcomp="1">
         <joint name="right_j4" axis="0 1 0" stiffness="0.6" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="right_tip_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
-        <geom name="right_tip_pad" class="pad" size="0.0015 0.013 0.01"
-              pos="-0.0075 0 -0.0210"/>
+        <geom name="right_tip_link" class="link" type="mesh" mesh="right_tip_link"/>
+        <geom name="right_tip_pad" class="tip_pad" size="0.00342 0.013 0.01"
+              pos="-0.00700 0 -0.02162" euler="0 -8.0 0"/>
         <site name="right_tip_touch" class="touch" size="0.004 0.015 0.014"
-              pos="-0.0085 0 -0.0210"/>
+              pos="-0.00990 0 -0.02203" euler="0 -8.0 0"/>
       </body>
       </body>
       </body>
@@ -136,6 +133,14 @@
       </body>
     </body>
   </worldbody>
+  <contact>
+    <exclude body1="world" body2="left_tip"/>
+    <pair geom1="table" geom2="left_tip_link" condim="3" friction="0.2 0.2 0.005 0.0001 0.0001"/>
+    <pair geom1="table" geom2="left_tip_pad" condim="3" friction="0.2 0.2 0.005 0.0001 0.0001"/>
+    <exclude body1="world" body2="right_tip"/>
+    <pair geom1="table" geom2="right_tip_link" condim="3" friction="0.2 0.2 0.005 0.0001 0.0001"/>
+    <pair geom1="table" geom2="right_tip_pad" condim="3" friction="0.2 0.2 0.005 0.0001 0.0001"/>
+  </contact>
   <tendon>
     <fixed name="left_tendon" stiffness="0.6" springlength="0">
       <joint joint="left_j1" coef="1"/>

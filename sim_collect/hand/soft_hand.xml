@@ -10,12 +10,19 @@
       <default class="pad">
         <geom type="box" rgba="0.2 0.45 0.85 1" friction="0.1 0.005 0.0001" density="1100"
               solref="0.006 1" solimp="0.9 0.97 0.002" group="2"/>
+        <default class="tip_pad">
+          <geom solref="0.004 1" solimp="0.95 0.99 0.0005" solmix="100" condim="4"/>
+        </default>
       </default>
       <default class="touch">
         <site type="box" rgba="1 0.3 0.2 0.25" group="4"/>
       </default>
     </default>
   </default>
+  <asset>
+    <mesh name="left_tip_link" vertex="-0.00600 -0.01500 0.00000 0.00600 -0.01500 0.00000 0.00600 -0.01500 -0.03000 -0.00600 -0.01500 -0.02500 -0.00600 0.01500 0.00000 0.00600 0.01500 0.00000 0.00600 0.01500 -0.03000 -0.00600 0.01500 -0.02500"/>
+    <mesh name="right_tip_link" vertex="0.00600 -0.01500 0.00000 -0.00600 -0.01500 0.00000 -0.00600 -0.01500 -0.03000 0.00600 -0.01500 -0.02500 0.00600 0.01500 0.00000 -0.00600 0.01500 0.00000 -0.00600 0.01500 -0.03000 0.00600 0.01500 -0.02500"/>
+  </asset>
   <worldbody>
     <light pos="0 -0.4 1.0" dir="0 0.4 -1"/>
     <body name="hand_base" pos="0.0 0.0 0.4" gravcomp="1">
@@ -35,8 +42,7 @@
       <body name="left_proximal" pos="-0.0200 0 0" euler="0 25.0 0" gravcomp="1">
         <joint name="left_j1" axis="0 -1 0" stiffness="0.05" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="left_proximal_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
+        <geom name="left_proximal_link" class="link" size="0.006 0.015 0.0160" pos="0 0 -0.0160"/>
         <geom name="left_proximal_pad" class="pad" size="0.0015 0.013 0.01"
               pos="0.0075 0 -0.0160"/>
         <site name="left_proximal_touch" class="touch" size="0.004 0.015 0.0115"
@@ -44,8 +50,7 @@
       <body name="left_middle" pos="0 0 -0.0320" gravcomp="1">
         <joint name="left_j2" axis="0 -1 0" stiffness="0.1" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="left_middle_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
+        <geom name="left_middle_link" class="link" size="0.006 0.015 0.0160" pos="0 0 -0.0160"/>
         <geom name="left_middle_pad" class="pad" size="0.0015 0.013 0.01"
               pos="0.0075 0 -0.0160"/>
         <site name="left_middle_touch" class="touch" size="0.004 0.015 0.0115"
@@ -53,8 +58,7 @@
       <body name="left_distal" pos="0 0 -0.0320" gravcomp="1">
         <joint name="left_j3" axis="0 -1 0" stiffness="0.3" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="left_distal_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
+        <geom name="left_distal_link" class="link" size="0.006 0.015 0.0160" pos="0 0 -0.0160"/>
         <geom name="left_distal_pad" class="pad" size="0.0015 0.013 0.01"
               pos="0.0075 0 -0.0160"/>
         <site name="left_distal_touch" class="touch" size="0.004 0.015 0.0115"
@@ -62,12 +66,11 @@
       <body name="left_tip" pos="0 0 -0.0320" gravcomp="1">
         <joint name="left_j4" axis="0 -1 0" stiffness="0.6" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="left_tip_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
-        <geom name="left_tip_pad" class="pad" size="0.0015 0.013 0.01"
-              pos="0.0075 0 -0.0210"/>
+        <geom name="left_tip_link" class="link" type="mesh" mesh="left_tip_link"/>
+        <geom name="left_tip_pad" class="tip_pad" size="0.00342 0.013 0.01"
+              pos="0.00700 0 -0.02162" euler="0 8.0 0"/>
         <site name="left_tip_touch" class="touch" size="0.004 0.015 0.014"
-              pos="0.0085 0 -0.0210"/>
+              pos="0.00990 0 -0.02203" euler="0 8.0 0"/>
       </body>
       </body>
       </body>
@@ -75,8 +78,7 @@
       <body name="right_proximal" pos="0.0200 0 0" euler="0 -25.0 0" gravcomp="1">
         <joint name="right_j1" axis="0 1 0" stiffness="0.05" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="right_proximal_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
+        <geom name="right_proximal_link" class="link" size="0.006 0.015 0.0160" pos="0 0 -0.0160"/>
         <geom name="right_proximal_pad" class="pad" size="0.0015 0.013 0.01"
               pos="-0.0075 0 -0.0160"/>
         <site name="right_proximal_touch" class="touch" size="0.004 0.015 0.0115"
@@ -84,8 +86,7 @@
       <body name="right_middle" pos="0 0 -0.0320" gravcomp="1">
         <joint name="right_j2" axis="0 1 0" stiffness="0.1" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="right_middle_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
+        <geom name="right_middle_link" class="link" size="0.006 0.015 0.0160" pos="0 0 -0.0160"/>
         <geom name="right_middle_pad" class="pad" size="0.0015 0.013 0.01"
               pos="-0.0075 0 -0.0160"/>
         <site name="right_middle_touch" class="touch" size="0.004 0.015 0.0115"
@@ -93,8 +94,7 @@
       <body name="right_distal" pos="0 0 -0.0320" gravcomp="1">
         <joint name="right_j3" axis="0 1 0" stiffness="0.3" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="right_distal_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
+        <geom name="right_distal_link" class="link" size="0.006 0.015 0.0160" pos="0 0 -0.0160"/>
         <geom name="right_distal_pad" class="pad" size="0.0015 0.013 0.01"
               pos="-0.0075 0 -0.0160"/>
         <site name="right_distal_touch" class="touch" size="0.004 0.015 0.0115"
@@ -102,12 +102,11 @@
       <body name="right_tip" pos="0 0 -0.0320" gravcomp="1">
         <joint name="right_j4" axis="0 1 0" stiffness="0.6" damping="0.01"
                range="0.0 100.0" armature="0.0002"/>
-        <geom name="right_tip_link" class="link" size="0.006 0.015 0.0160"
-              pos="0 0 -0.0160"/>
-        <geom name="right_tip_pad" class="pad" size="0.0015 0.013 0.01"
-              pos="-0.0075 0 -0.0210"/>
+        <geom name="right_tip_link" class="link" type="mesh" mesh="right_tip_link"/>
+        <geom name="right_tip_pad" class="tip_pad" size="0.00342 0.013 0.01"
+              pos="-0.00700 0 -0.02162" euler="0 -8.0 0"/>
         <site name="right_tip_touch" class="touch" size="0.004 0.015 0.014"
-              pos="-0.0085 0 -0.0210"/>
+              pos="-0.00990 0 -0.02203" euler="0 -8.0 0"/>
       </body>
       </body>
       </body>
