@@ -1,21 +1,22 @@
 """Latency of the prediction service: in-process decision, HTTP POST /v1/stop, WebSocket streams at 1 kHz.
 
-A real uvicorn process (``python -m graspprim.service.cli``) serves on 127.0.0.1; the clients run in this
-process (HTTP, one WebSocket stream) and in four child processes (the concurrent streams). Rows:
-
-* in-process: ``CompiledTree.decide``, the service's ``LoadedModel.decide`` (+ Pydantic validation of the raw
-  message + JSON reply, as the stream does it), and
-  sklearn's one-row ``predict`` on the same tree;
-* HTTP keep-alive, sequential: ``POST /v1/stop`` (compiled) vs ``POST /v1/stop/naive`` (sklearn per request);
-* WebSocket at a 1 kHz send rate (single-threaded raw-socket client, ``bench/service_wsclient.py``): one
-  client, then four concurrent clients (child processes), each decision's round trip and the count of
-  missed 1 ms deadlines (reply later than 1 ms after the message's 1 kHz slot, so a late client wake-up
-  counts too) and of round trips above 1 ms.
+A real uvicorn process (``python -m graspprim.service.cli``) serves on 127.0.0.1; the HTTP client runs here, the
+WebSocket clients in child processes that import only the client. Rows: in-process ``CompiledTree.decide``,
+the service's ``LoadedModel.decide`` (+ Pydantic validation of the raw message + JSON reply, as the stream does
+it) and sklearn's one-row ``predict``; sequential keep-alive ``POST /v1/stop`` (compiled) vs ``/v1/stop/naive``
+(sklearn per request); WebSocket at 1 kHz per stream (``bench/service_wsclient.py``: raw sockets, one ``select``
+loop, a wait until ``--spin-us`` before each slot, then polling): one stream; four streams (four connections,
+four schedules staggered by 250 us) from one client process -- the target row; the same four from four client
+processes; the temporal model; the machine's floor (the same 1 kHz wait with no I/O). A reply later than 1 ms
+after its message's slot (or never) is a missed deadline, so a late client wake-up counts too; each miss is put
+on the client (it sent more than half of the lateness late) or on the round trip. The WebSocket rows run once
+per ``--priorities`` value: 0 = normal scheduling, N = client processes under ``SCHED_FIFO`` N and the server
+one above (``serve --realtime-priority N+1``, so it preempts a polling client), as a robot cell's control loop.
 
 Usage::
 
     python bench/service_latency.py                     # trains dt (+ temporal) on /work/datasets/default_510
-    python bench/service_latency.py --models DIR --seconds 10
+    python bench/service_latency.py --models DIR --seconds 10 --priorities 0 20
 """
 
 from __future__ import annotations
@@ -36,6 +37,9 @@ import numpy as np
 DATASET = Path("/work/datasets/default_510")
 OUT = Path(__file__).parent / "results" / "service_latency.json"
 GROUP = {"mode": 2, "tactile": [1, 1, 0, 0, 1, 0, 0, 0], "pressure": [1, 1, 1, 0, 0, 0, 0, 0], "angle_deg": 62.5}
+PERIOD = 1e-3  # s: the 1 kHz slot, also the deadline after each slot
+STAGGER = 250e-6  # s between the four streams' slots (independent control loops are not phase-locked)
+COUNTS = ("messages", "replies", "missed_1ms_deadlines", "missed_client_late", "missed_round_trip", "rtt_over_1ms")
 
 
 def _stats_us(samples_s: list[float] | np.ndarray) -> dict:
@@ -62,8 +66,6 @@ def prepare_models(models: Path | None, with_temporal: bool) -> tuple[Path, str]
 
 
 def bench_in_process(models: Path, groups: list[dict]) -> dict:
-    import json as _json
-
     from graspprim.service.group import MODE_NAMES, angle_bin
     from graspprim.service.predictor import History, load_model
     from graspprim.service.schemas import StreamMessage
@@ -74,7 +76,7 @@ def bench_in_process(models: Path, groups: list[dict]) -> dict:
                 tuple(msg.pressure), angle_bin(msg.angle_deg))
 
     m = load_model("dt", models / "dt")
-    texts = [_json.dumps(g) for g in groups]
+    texts = [json.dumps(g) for g in groups]
     values = [parse(t) for t in texts]
     clock = time.perf_counter
     compiled = m.compiled
@@ -83,7 +85,7 @@ def bench_in_process(models: Path, groups: list[dict]) -> dict:
     for label, fn in (
         ("compiled_decide", lambda i: compiled.decide(*values[i])),
         ("service_decide", lambda i: m.decide(values[i], None)),
-        ("validate_decide_json", lambda i: _json.dumps({"stop": m.decide(parse(texts[i]), hist)[0]})),
+        ("validate_decide_json", lambda i: json.dumps({"stop": m.decide(parse(texts[i]), hist)[0]})),
     ):
         for i in range(2000):
             fn(i % len(values))
@@ -126,136 +128,80 @@ def bench_http(port: int, path: str, n: int) -> dict:
     return {**_stats_us(samples), "failed": failed}
 
 
-def ws_stream(port: int, model: str, seconds: float, rate_hz: float, start_at: float, groups: list[dict]) -> dict:
-    """One 1 kHz stream: send a group at each slot, wait for the reply; returns RTT stats and deadline misses."""
-    from service_wsclient import RawWebSocket
 
-    period = 1.0 / rate_hz
-    n = int(seconds * rate_hz)
-    texts = [json.dumps({**g, "seq": i}) for i, g in enumerate(groups)]
-    rtts, lateness, missed, late_sends, errors = [], [], 0, 0, 0
-    ws = RawWebSocket("127.0.0.1", port, f"/v1/stop/stream?model={model}")
-    try:
-        for i in range(200):  # warm-up
-            ws.send(texts[i % len(texts)])
-            ws.recv()
-        time.sleep(max(0.0, start_at - time.time()))
-        t_start = time.perf_counter()
-        for i in range(n):
-            slot = t_start + i * period
-            delay = slot - time.perf_counter()
-            if delay > 0:  # sleep, not spin: a spinning client would take the CPU the server needs
-                time.sleep(delay)
-            t_send = time.perf_counter()
-            if t_send - slot > period:
-                late_sends += 1
-            ws.send(texts[i % len(texts)])
-            reply = ws.recv()
-            t_recv = time.perf_counter()
-            if reply.startswith('{"error"'):
-                errors += 1
-            rtts.append(t_recv - t_send)
-            lateness.append(t_recv - slot)
-            if t_recv - slot > period:
-                missed += 1
-    finally:
-        ws.close()
-    rtt_over = int((np.asarray(rtts) > period).sum())
-    return {**_stats_us(rtts), "missed_1ms_deadlines": missed, "rtt_over_1ms": rtt_over, "late_sends": late_sends,
-            "errors": errors,
-            "deadline_p99_us": round(float(np.percentile(np.asarray(lateness) * 1e6, 99)), 2),
-            "messages": n, "achieved_rate_hz": round(n / (time.perf_counter() - t_start), 1)}
+def summarize(run: dict) -> dict:
+    """Per-stream and total stats of a :func:`service_wsclient.run_streams` result (times in us)."""
+    streams = []
+    for slot, sent, recv in zip(run["slot"], run["sent"], run["recv"], strict=True):
+        ok = ~np.isnan(recv)
+        late = np.where(ok, recv - slot, np.inf)
+        missed = late > PERIOD
+        client = missed & (sent - slot > 0.5 * late)
+        rtt = (recv - sent)[ok]
+        streams.append({**_stats_us(rtt), "messages": int(slot.size), "replies": int(ok.sum()),
+                        "missed_1ms_deadlines": int(missed.sum()), "missed_client_late": int(client.sum()),
+                        "missed_round_trip": int((missed & ~client).sum()), "rtt_over_1ms": int((rtt > PERIOD).sum()),
+                        "send_late_p99_us": round(float(np.percentile(sent - slot, 99)) * 1e6, 2),
+                        "send_late_max_us": round(float(np.max(sent - slot)) * 1e6, 2)})
+    total = {key: sum(s[key] for s in streams) for key in COUNTS}
+    ok = ~np.isnan(run["recv"])
+    return {"streams": streams, **total, "all": _stats_us((run["recv"] - run["sent"])[ok]), "errors": run["errors"]}
 
 
-def ws_multiplexed(port: int, model: str, seconds: float, rate_hz: float, n_streams: int,
-                   groups: list[dict]) -> dict:
-    """``n_streams`` concurrent streams at ``rate_hz`` each, driven by one single-threaded client (select), the
-    streams' 1 ms slots staggered by ``1 / (rate_hz * n_streams)`` as independent control loops would be."""
-    import select
+def _child(args: tuple) -> dict:
+    """One driver in a fresh process importing only the client (one that had run the in-process rows missed 3x
+    as many deadlines): ``("floor", priority, kwargs)`` or ``("streams", priority, port, path, texts, kwargs)``."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from service_wsclient import run_streams, set_realtime, wake_floor
 
-    from service_wsclient import RawWebSocket
+    kind, priority, kwargs = args[0], args[1], args[-1]
+    realtime = set_realtime(priority)
+    if kind == "floor":
+        late = wake_floor(**kwargs)
+        return {**_stats_us(late), "late_over_1ms": int((late > PERIOD).sum()), "realtime": realtime}
+    port, path, texts = args[2:5]
+    return summarize(run_streams(port, path, texts, **kwargs))
 
-    period = 1.0 / rate_hz
-    socks = [RawWebSocket("127.0.0.1", port, f"/v1/stop/stream?model={model}") for _ in range(n_streams)]
-    texts = [json.dumps(g) for g in groups]
-    try:
-        for ws in socks:
-            for i in range(200):
-                ws.send(texts[i % len(texts)])
-                ws.recv()
-            ws.sock.setblocking(False)
-        n = int(seconds * rate_hz)
-        sent: list[list[float]] = [[] for _ in socks]
-        slots: list[list[float]] = [[] for _ in socks]
-        recv: list[list[float]] = [[] for _ in socks]
-        errors = 0
-        by_fd = {ws.fileno(): k for k, ws in enumerate(socks)}
-        t_start = time.perf_counter() + 0.01
-        total = n * n_streams
-        j = 0
-        while j < total or any(len(recv[k]) < len(sent[k]) for k in range(n_streams)):
-            next_slot = t_start + j * period / n_streams if j < total else time.perf_counter() + 0.01
-            timeout = max(0.0, next_slot - time.perf_counter())
-            readable, _, _ = select.select(socks, [], [], timeout)
-            now = time.perf_counter()
-            for ws in readable:
-                k = by_fd[ws.fileno()]
-                for frame in ws.read_available():
-                    recv[k].append(now)
-                    if frame.startswith('{"error"'):
-                        errors += 1
-            if j < total and time.perf_counter() >= next_slot:
-                k = j % n_streams
-                slots[k].append(next_slot)
-                sent[k].append(time.perf_counter())
-                socks[k].sock.setblocking(True)
-                socks[k].send(texts[(j // n_streams) % len(texts)])
-                socks[k].sock.setblocking(False)
-                j += 1
-            if time.perf_counter() - t_start > seconds * 3 + 10:
-                break
-    finally:
-        for ws in socks:
-            ws.sock.setblocking(True)
-            ws.close()
-    per_stream, all_rtt, missed, over = [], [], 0, 0
-    for k in range(n_streams):
-        m = min(len(recv[k]), len(sent[k]))
-        rtt = np.asarray(recv[k][:m]) - np.asarray(sent[k][:m])
-        late = np.asarray(recv[k][:m]) - np.asarray(slots[k][:m])
-        per_stream.append({**_stats_us(rtt), "missed_1ms_deadlines": int((late > period).sum()),
-                           "rtt_over_1ms": int((rtt > period).sum()), "messages": len(sent[k]),
-                           "replies": len(recv[k])})
-        all_rtt.append(rtt)
-        missed += int((late > period).sum())
-        over += int((rtt > period).sum())
-    return {"streams": per_stream, "all": _stats_us(np.concatenate(all_rtt)), "missed_1ms_deadlines_total": missed,
-            "rtt_over_1ms_total": over, "messages_total": sum(s["messages"] for s in per_stream),
-            "errors": errors, "stagger_us": round(period / n_streams * 1e6, 1)}
+
+def bench_ws(port: int, priority: int, seconds: float, spin_s: float, texts: list[str], temporal: bool) -> dict:
+    """The WebSocket rows and the machine's floor, each client process under ``SCHED_FIFO`` ``priority``."""
+    kw, dt_path = {"seconds": seconds, "spin_s": spin_s}, "/v1/stop/stream?model=dt"
+    print(f"  [priority {priority}] machine floor, 1 stream, 4 streams (1 process), 4 processes ...", flush=True)
+    with mp.get_context("spawn").Pool(4) as pool:
+        def one(*a: object) -> dict:
+            return pool.apply(_child, (a,))
+
+        out: dict = {"machine_floor": one("floor", priority, kw)}
+        out["client_realtime"] = out["machine_floor"]["realtime"]
+        out["one_stream"] = one("streams", priority, port, dt_path, texts, kw)
+        out["four_streams_one_process"] = one("streams", priority, port, dt_path, texts,
+                                              {**kw, "n_streams": 4, "offsets_s": [k * STAGGER for k in range(4)]})
+        start_at = time.time() + 3.0
+        per = pool.map(_child, [("streams", priority, port, dt_path, texts, {**kw, "start_at": start_at + k * STAGGER})
+                                for k in range(4)])
+        if temporal:
+            out["one_stream_temporal"] = one("streams", priority, port, "/v1/stop/stream?model=temporal", texts,
+                                             {**kw, "seconds": min(seconds, 5.0)})
+    out["four_client_processes"] = {"clients": per, **{key: sum(c[key] for c in per) for key in COUNTS},
+                                    "worst_client_p99_us": max(c["all"]["p99_us"] for c in per)}
+    return out
 
 
 def server_stream_histogram(port: int) -> dict:
     """Server-side time per stream message (receive -> reply sent) from ``/metrics``: fraction within each bound."""
     conn = http.client.HTTPConnection("127.0.0.1", port)
     conn.request("GET", "/metrics")
-    text = conn.getresponse().read().decode()
-    conn.close()
-    buckets, count = {}, None
-    for line in text.splitlines():
+    buckets, count = {}, 0.0
+    for line in conn.getresponse().read().decode().splitlines():
         if line.startswith("graspprim_stream_decision_seconds_bucket"):
-            le = line.split('le="')[1].split('"')[0]
-            buckets[le] = float(line.rsplit(" ", 1)[1])
+            buckets[line.split('le="')[1].split('"')[0]] = float(line.rsplit(" ", 1)[1])
         elif line.startswith("graspprim_stream_decision_seconds_count"):
             count = float(line.rsplit(" ", 1)[1])
+    conn.close()
     if not count:
         return {}
     return {"messages": int(count), **{f"within_{le}s": round(v / count, 5) for le, v in buckets.items()
                                        if le in ("0.0001", "0.00025", "0.0005", "0.001", "0.002")}}
-
-
-def _ws_child(args: tuple) -> dict:
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    return ws_stream(*args)
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -265,53 +211,40 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--http-requests", type=int, default=3000)
     parser.add_argument("--no-temporal", action="store_true", help="Skip the temporal-model stream row.")
     parser.add_argument("--ws", default="websockets-sansio", help="uvicorn WebSocket implementation.")
+    parser.add_argument("--priorities", type=int, nargs="+", default=[0, 20], choices=range(99), metavar="N",
+                        help="Run the WebSocket rows once per value: 0 normal scheduling, N SCHED_FIFO N.")
+    parser.add_argument("--spin-us", type=float, default=0.0,
+                        help="Clients wait until this many us before a slot, then poll (hybrid sleep; 0 = sleep).")
     parser.add_argument("--out", type=Path, default=OUT)
     args = parser.parse_args(argv)
-
     from graspprim.service.testing import free_port, sample_groups, start_server
 
     models, source = prepare_models(args.models, not args.no_temporal)
     groups = sample_groups(500, seed=0)
-    results: dict = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
-                                 "platform": platform.platform(),
-                                 "load_average_before": [round(v, 2) for v in os.getloadavg()]},
-                     "models_from": source, "ws_seconds": args.seconds}
+    texts = [json.dumps({**g, "seq": i}) for i, g in enumerate(groups)]
+    results: dict = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count(), "platform":
+                                 platform.platform(), "load_average_before": [round(v, 2) for v in os.getloadavg()]},
+                     "models_from": source, "ws_seconds": args.seconds, "uvicorn_ws": args.ws, "spin_us": args.spin_us,
+                     "ws": {}}
     print("in-process ...", flush=True)
     results["in_process"] = bench_in_process(models, groups)
-    port = free_port()
-    results["uvicorn_ws"] = args.ws
-    proc = start_server(models, port, env={"GRASPPRIM_ENABLE_NAIVE_ROUTE": "1"}, extra_args=("--ws", args.ws))
-    try:
-        print("HTTP ...", flush=True)
-        results["http_stop_compiled"] = bench_http(port, "/v1/stop?model=dt", args.http_requests)
-        results["http_stop_naive_sklearn"] = bench_http(port, "/v1/stop/naive?model=dt", args.http_requests)
-        print("WebSocket, 1 client at 1 kHz ...", flush=True)
-        results["ws_1_client_1khz"] = ws_stream(port, "dt", args.seconds, 1000.0, time.time(), groups)
-        print("WebSocket, 4 clients at 1 kHz ...", flush=True)
-        start_at = time.time() + 3.0
-        ctx = mp.get_context("spawn")
-        with ctx.Pool(4) as pool:
-            per_client = pool.map(_ws_child, [(port, "dt", args.seconds, 1000.0, start_at + i * 0.00025, groups)
-                                              for i in range(4)])
-        rtts_p99 = [c["p99_us"] for c in per_client]
-        results["ws_4_clients_1khz"] = {
-            "clients": per_client,
-            "missed_1ms_deadlines_total": sum(c["missed_1ms_deadlines"] for c in per_client),
-            "rtt_over_1ms_total": sum(c["rtt_over_1ms"] for c in per_client),
-            "messages_total": sum(c["messages"] for c in per_client),
-            "worst_client_p99_us": max(rtts_p99), "errors": sum(c["errors"] for c in per_client)}
-        print("WebSocket, 4 streams at 1 kHz from one client process ...", flush=True)
-        results["ws_4_streams_1khz_one_client_process"] = ws_multiplexed(port, "dt", args.seconds, 1000.0, 4, groups)
-        if (models / "temporal").is_dir():
-            print("WebSocket, 1 client at 1 kHz, temporal model ...", flush=True)
-            results["ws_1_client_1khz_temporal"] = ws_stream(port, "temporal", min(args.seconds, 5.0), 1000.0,
-                                                             time.time(), groups)
-        results["server_side_stream_histogram"] = server_stream_histogram(port)
-    finally:
-        proc.terminate()
-        proc.wait(timeout=10)
-    results["load_average_after"] = [round(v, 2) for v in os.getloadavg()]
-    ip = results["in_process"]
+    for n, priority in enumerate(args.priorities):
+        port = free_port()
+        extra = ("--ws", args.ws, "--realtime-priority", str(priority + 1 if priority else 0))
+        proc = start_server(models, port, env={"GRASPPRIM_ENABLE_NAIVE_ROUTE": "1"}, extra_args=extra)
+        try:
+            if n == 0:
+                print("HTTP ...", flush=True)
+                results["http_stop_compiled"] = bench_http(port, "/v1/stop?model=dt", args.http_requests)
+                results["http_stop_naive_sklearn"] = bench_http(port, "/v1/stop/naive?model=dt", args.http_requests)
+            ws = bench_ws(port, priority, args.seconds, args.spin_us * 1e-6, texts, (models / "temporal").is_dir())
+            ws["server_realtime"] = os.sched_getscheduler(proc.pid) & ~os.SCHED_RESET_ON_FORK == os.SCHED_FIFO
+            ws["server_side_stream_histogram"] = server_stream_histogram(port)
+            results["ws"][f"priority_{priority}"] = ws
+        finally:
+            proc.terminate()
+            proc.wait(timeout=10)
+    results["load_average_after"], ip = [round(v, 2) for v in os.getloadavg()], results["in_process"]
     results["ratios"] = {
         "http_naive_over_compiled_p50": round(results["http_stop_naive_sklearn"]["p50_us"]
                                               / results["http_stop_compiled"]["p50_us"], 2),
@@ -320,10 +253,9 @@ def main(argv: list[str] | None = None) -> dict:
     results["targets"] = {
         "in_process_decision_p50_le_5us": ip["compiled_decide"]["p50_us"] <= 5.0,
         "http_stop_p50_le_2ms": results["http_stop_compiled"]["p50_us"] <= 2000.0,
-        "ws_1_client_p99_le_1ms": results["ws_1_client_1khz"]["p99_us"] <= 1000.0,
-        "ws_4_clients_zero_missed": results["ws_4_clients_1khz"]["missed_1ms_deadlines_total"] == 0,
-        "ws_4_streams_one_process_zero_missed":
-            results["ws_4_streams_1khz_one_client_process"]["missed_1ms_deadlines_total"] == 0}
+        **{f"ws_1_client_p99_le_1ms_{k}": w["one_stream"]["all"]["p99_us"] <= 1000.0 for k, w in results["ws"].items()},
+        **{f"ws_4_streams_zero_missed_{k}": w["four_streams_one_process"]["missed_1ms_deadlines"] == 0
+           for k, w in results["ws"].items()}}
     print_table(results)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=2) + "\n")
@@ -332,27 +264,32 @@ def main(argv: list[str] | None = None) -> dict:
 
 
 def print_table(r: dict) -> None:
+    def ws_row(s: dict) -> dict:
+        return {**s["all"], "missed": s["missed_1ms_deadlines"], "client": s["missed_client_late"],
+                "over": s["rtt_over_1ms"]}
+
     rows = [(f"in-process {k}", v) for k, v in r["in_process"].items()]
     rows += [("HTTP POST /v1/stop (compiled)", r["http_stop_compiled"]),
-             ("HTTP POST /v1/stop/naive (sklearn)", r["http_stop_naive_sklearn"]),
-             ("WS 1 client @1 kHz (dt)", r["ws_1_client_1khz"])]
-    rows += [(f"WS 4 clients @1 kHz, client {i}", c) for i, c in enumerate(r["ws_4_clients_1khz"]["clients"])]
-    rows += [(f"WS 4 streams, 1 process, stream {i}", c)
-             for i, c in enumerate(r["ws_4_streams_1khz_one_client_process"]["streams"])]
-    if "ws_1_client_1khz_temporal" in r:
-        rows.append(("WS 1 client @1 kHz (temporal)", r["ws_1_client_1khz_temporal"]))
-    print(f"{'row':40s} {'n':>7s} {'p50 us':>9s} {'p99 us':>9s} {'max us':>9s} {'missed':>7s} {'rtt>1ms':>8s}")
+             ("HTTP POST /v1/stop/naive (sklearn)", r["http_stop_naive_sklearn"])]
+    for key, w in r["ws"].items():
+        rows += [(f"[{key}] machine floor (wake-up lateness)", {**w["machine_floor"],
+                                                               "missed": w["machine_floor"]["late_over_1ms"]})]
+        rows += [(f"[{key}] WS {name}", ws_row(w[name]))
+                 for name in ("one_stream", "four_streams_one_process", "one_stream_temporal") if name in w]
+        rows += [(f"[{key}] WS four_client_processes #{i}", ws_row(c))
+                 for i, c in enumerate(w["four_client_processes"]["clients"])]
+    print(f"{'row':52s} {'n':>7s} {'p50 us':>9s} {'p99 us':>9s} {'max us':>9s} {'missed':>7s} {'client':>7s} "
+          f"{'rtt>1ms':>8s}")
     for name, s in rows:
-        missed, over = s.get("missed_1ms_deadlines", ""), s.get("rtt_over_1ms", "")
-        print(f"{name:40s} {s['n']:7d} {s['p50_us']:9.2f} {s['p99_us']:9.2f} {s['max_us']:9.1f} {missed!s:>7s} "
-              f"{over!s:>8s}")
-    w4 = r["ws_4_clients_1khz"]
-    print(f"4-client missed 1 ms deadlines: {w4['missed_1ms_deadlines_total']} of {w4['messages_total']} "
-          f"(round trip > 1 ms: {w4['rtt_over_1ms_total']})")
-    m4 = r["ws_4_streams_1khz_one_client_process"]
-    print(f"4 streams from one process, missed 1 ms deadlines: {m4['missed_1ms_deadlines_total']} of "
-          f"{m4['messages_total']} (round trip > 1 ms: {m4['rtt_over_1ms_total']})")
-    print(f"server-side stream time: {r.get('server_side_stream_histogram')}")
+        cells = [str(s.get(k, "")) for k in ("missed", "client", "over")]
+        print(f"{name:52s} {s['n']:7d} {s['p50_us']:9.2f} {s['p99_us']:9.2f} {s['max_us']:9.1f} {cells[0]:>7s} "
+              f"{cells[1]:>7s} {cells[2]:>8s}")
+    for key, w in r["ws"].items():
+        f, p = w["four_streams_one_process"], w["four_client_processes"]
+        print(f"[{key}] server FIFO {w['server_realtime']}, client FIFO {w['client_realtime']}: 4 streams / 1 process "
+              f"missed {f['missed_1ms_deadlines']} of {f['messages']} (client-late {f['missed_client_late']}); "
+              f"4 processes missed {p['missed_1ms_deadlines']} of {p['messages']} (client-late "
+              f"{p['missed_client_late']}); server histogram {w['server_side_stream_histogram']}")
     print(f"load average before/after: {r['machine']['load_average_before']} / {r['load_average_after']}")
     print(f"ratios: {r['ratios']}")
     print(f"targets: {r['targets']}")

@@ -7,7 +7,10 @@ Examples::
     GRASPPRIM_KEY=s3cret graspprim serve --models artifacts/ --api-key-env GRASPPRIM_KEY
 
 It listens on 127.0.0.1 unless ``--host`` says otherwise; uvicorn runs with uvloop, httptools (HTTP) and the
-sans-I/O websockets protocol (WebSocket), one worker (the models live in that process).
+sans-I/O websockets protocol (WebSocket) without per-message deflate (compressing 100-byte decisions costs CPU
+and buys nothing), one worker (the models live in that process). ``--realtime-priority N`` runs the event loop
+under ``SCHED_FIFO`` (as a robot cell runs its 1 kHz control loop), so busy normal tasks on the same cores do
+not delay a stream's reply; worker threads (planners, forests) stay normal tasks.
 """
 
 from __future__ import annotations
@@ -18,9 +21,25 @@ from pathlib import Path
 
 import typer
 
-__all__ = ["serve"]
+__all__ = ["serve", "set_realtime"]
 
 _WS_IMPLEMENTATIONS = ("websockets-sansio", "websockets", "wsproto")
+
+
+def set_realtime(priority: int) -> bool:
+    """Run the calling thread under ``SCHED_FIFO`` at ``priority`` (1-99; 0 leaves it as it is).
+
+    Threads and processes it starts afterwards begin as normal tasks (``SCHED_RESET_ON_FORK``), so a long
+    planner run in a worker thread cannot hold a CPU at real-time priority. Returns True if applied, False if
+    ``priority`` is 0 or the process may not (no ``CAP_SYS_NICE`` / ``RLIMIT_RTPRIO``).
+    """
+    if priority <= 0:
+        return False
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO | os.SCHED_RESET_ON_FORK, os.sched_param(priority))
+    except (OSError, AttributeError):
+        return False
+    return True
 
 
 def serve(
@@ -35,6 +54,9 @@ def serve(
     access_log: bool = typer.Option(False, "--access-log/--no-access-log", help="uvicorn access log."),
     ws: str = typer.Option("websockets-sansio", "--ws",
                            help="uvicorn WebSocket implementation: websockets-sansio | websockets | wsproto."),
+    realtime_priority: int = typer.Option(0, "--realtime-priority", min=0, max=99,
+                                          help="Run the event loop under SCHED_FIFO at this priority (1-99; "
+                                               "0 = normal scheduling). Needs CAP_SYS_NICE or RLIMIT_RTPRIO."),
 ) -> None:
     """Serve stop decisions, grasp selection and the planners over HTTP and WebSocket."""
     import uvicorn
@@ -59,9 +81,12 @@ def serve(
     # collector's generations so a full collection never walks it in the middle of a 1 kHz stream.
     gc.collect()
     gc.freeze()
+    if realtime_priority and not set_realtime(realtime_priority):
+        typer.echo(f"warning: --realtime-priority {realtime_priority}: not permitted here; normal scheduling",
+                   err=True)
     uvicorn.run(app, host=settings.host, port=settings.port, http="httptools", ws=ws, loop="uvloop",
                 log_level=log_level, access_log=access_log, ws_max_size=settings.max_ws_message_bytes * 4,
-                lifespan="off")
+                ws_per_message_deflate=False, lifespan="off")
 
 
 def main() -> None:

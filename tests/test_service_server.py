@@ -69,3 +69,45 @@ def test_short_load_with_reload() -> None:
     assert r["reload"]["status"] == 200
     assert r["reload"]["body"]["version"] != r["reload"]["body"]["previous_version"]
     assert r["requests_total"] > 100
+
+
+def test_stream_without_deflate_and_bench_driver(server) -> None:
+    with connect(f"ws://127.0.0.1:{server}/v1/stop/stream?model=dt") as ws:  # the client offers permessage-deflate
+        assert ws.protocol.extensions == []
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+    from service_latency import summarize
+    from service_wsclient import run_streams
+
+    texts = [json.dumps({**g, "seq": i}) for i, g in enumerate(sample_groups(20))]
+    run = run_streams(server, "/v1/stop/stream?model=dt", texts, n_streams=2, seconds=0.2, offsets_s=[0.0, 2.5e-4],
+                      spin_s=1e-4, warmup=5)
+    s = summarize(run)
+    assert s["messages"] == s["replies"] == 400 and s["errors"] == 0
+    assert s["missed_1ms_deadlines"] == s["missed_client_late"] + s["missed_round_trip"]
+
+
+def test_realtime_priority_is_not_inherited() -> None:
+    import os
+    import threading
+
+    from graspprim.service.cli import set_realtime
+
+    seen: dict = {}
+
+    def child() -> None:
+        seen["child"] = os.sched_getscheduler(0)
+
+    def loop() -> None:
+        seen["applied"] = set_realtime(1)
+        seen["loop"] = os.sched_getscheduler(0) & ~os.SCHED_RESET_ON_FORK
+        t = threading.Thread(target=child)
+        t.start()
+        t.join()
+
+    assert set_realtime(0) is False
+    t = threading.Thread(target=loop)
+    t.start()
+    t.join()
+    if not seen["applied"]:
+        pytest.skip("SCHED_FIFO not permitted here")
+    assert seen["loop"] == os.SCHED_FIFO and seen["child"] == os.SCHED_OTHER
