@@ -28,7 +28,13 @@ MAX_HISTORY = 64
 
 
 class History:
-    """The previous groups of one grasp execution (most recent last), for models with ``history > 0``."""
+    """The previous groups of one grasp execution (most recent last), for models with ``history > 0``.
+
+    A control loop sends its state every sampling moment, but a *group* (the training rows,
+    :func:`graspprim.dataset.groups.groups_view`) is a run of moments whose discretised state does not change.
+    So a message repeating the last group's state is the same group: it is not pushed again, and its lags are
+    the groups before it, exactly as in training.
+    """
 
     __slots__ = ("groups",)
 
@@ -38,17 +44,21 @@ class History:
     def row(self, current: list[float], k: int) -> list[float]:
         """Design-matrix row: ``current`` then lags 1..k (each 20 features + valid flag, zeros when absent)."""
         row = list(current)
-        n = len(self.groups)
-        for j in range(1, k + 1):
+        groups = self.groups
+        n = len(groups)
+        skip = 1 if n and groups[-1] == current else 0  # still inside the last group
+        for j in range(1 + skip, k + 1 + skip):
             if j <= n:
-                row += self.groups[-j]
+                row += groups[-j]
                 row.append(1.0)
             else:
                 row += [0.0] * _SLOT
         return row
 
     def push(self, current: list[float]) -> None:
-        self.groups.append(current)
+        """Record ``current`` as the newest group unless it continues the last one."""
+        if not self.groups or self.groups[-1] != current:
+            self.groups.append(current)
 
 
 @dataclass
