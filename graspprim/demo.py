@@ -66,7 +66,7 @@ class DemoConfig:
     out: Path = Path("demo_out")
     episodes: int = 510
     workers: int = 2
-    trials: int = 2
+    trials: int = 1
     seed: int = 0
     fresh: bool = False
     models: tuple[str, ...] = tuple(DEMO_MODELS)
@@ -185,7 +185,7 @@ def demo(
     out: Path = typer.Option(Path("demo_out"), "--out", help="Output folder (dataset, models, report, execution)."),
     episodes: int = typer.Option(510, "--episodes", min=10, help="Grasp executions to collect (510: paper scale)."),
     workers: int = typer.Option(2, "--workers", min=1, help="Worker processes (collection and executor)."),
-    trials: int = typer.Option(2, "--trials", min=1, help="Executor trials per object."),
+    trials: int = typer.Option(1, "--trials", min=1, help="Executor trials per object (same draws for every policy)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the collection and of the executor's trials."),
     fresh: bool = typer.Option(False, "--fresh", help="Delete --out first instead of resuming a previous run."),
 ) -> None:
