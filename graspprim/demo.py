@@ -95,10 +95,11 @@ def _graspprim(*args: str) -> list[str]:
 
 
 def _run(step: str, argv: list[str]) -> None:
-    print(f"\n=== {step}: {' '.join(argv[2:])}", flush=True)
+    command = "graspprim " + " ".join(argv[3:])  # as the user would type it
+    print(f"\n=== {step}: {command}", flush=True)
     code = subprocess.call(argv)
     if code != 0:
-        raise DemoError(f"step {step!r} failed with exit code {code}: {' '.join(argv[2:])}")
+        raise DemoError(f"step {step!r} failed with exit code {code}: {command}")
 
 
 def _free_port() -> int:
