@@ -283,3 +283,40 @@ def test_hold_model_stops_at_its_tuned_threshold(tmp_path, models_dir) -> None:
     # Groups a 0.5 threshold would stop on are held back by the tuned tau; confident ones still stop.
     assert any(0.5 < d["p_hold"] < 0.9 and not d["stop"] for d in decisions)
     assert any(d["stop"] for d in decisions)
+
+
+def test_hold_model_applies_the_tau_of_each_primitive(tmp_path, models_dir) -> None:
+    """A card with one tau per primitive: the same group stops or not depending on its mode; the batch route,
+    the single route and the stream agree."""
+    import json
+    import shutil
+
+    from fastapi.testclient import TestClient
+
+    from graspprim.service.app import create_app
+    from graspprim.service.config import Settings
+    from graspprim.service.testing import sample_groups
+
+    folder = tmp_path / "models"
+    shutil.copytree(models_dir / "dt", folder / "hold_dt")
+    card_path = folder / "hold_dt" / "model_card.json"
+    card = json.loads(card_path.read_text())
+    tau = {"fingertip": 0.5, "palm": 0.0, "wrapping": 1.01}  # palm always stops, wrapping never
+    card.update(task="hold", decision_threshold=tau)
+    card_path.write_text(json.dumps(card))
+    names = {1: "fingertip", 2: "palm", 3: "wrapping"}
+    with TestClient(create_app(Settings(models_dir=folder))) as client:
+        groups = [{**g, "mode": m} for g in sample_groups(40) for m in (1, 2, 3)]
+        single = [client.post("/v1/stop", json=g).json() for g in groups]
+        batch = client.post("/v1/stop/batch", json={"groups": groups}).json()["decisions"]
+        with client.websocket_connect("/v1/stop/stream") as ws:
+            stream = []
+            for g in groups[:30]:
+                ws.send_json(g)
+                stream.append(ws.receive_json())
+    for g, d in zip(groups, single, strict=True):
+        assert d["stop"] == (d["p_hold"] >= tau[names[g["mode"]]])
+    assert [d["stop"] for d in batch] == [d["stop"] for d in single]
+    assert [d["stop"] for d in stream] == [d["stop"] for d in single[:30]]
+    by_mode = {m: [d["stop"] for g, d in zip(groups, single, strict=True) if g["mode"] == m] for m in (1, 2, 3)}
+    assert all(by_mode[2]) and not any(by_mode[3]) and 0 < sum(by_mode[1]) < len(by_mode[1])
