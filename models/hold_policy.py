@@ -15,9 +15,10 @@ all raised the tree's episode-grouped hold rate from 77.8 % to 82.9 % and cut cr
 tau is never chosen on a test fold: :func:`tune_tau` splits the training rows it is given into inner
 episode-grouped folds (:func:`graspprim.models.cv.inner_scores`), scores them out-of-fold, and picks for each
 primitive the candidate of :data:`TAU_GRID` with the highest inner stop-at-first-positive hold rate over that
-primitive's executions (:func:`graspprim.models.cv.best_hold_threshold`). :func:`cross_val_hold` runs the outer folds through
-:func:`graspprim.models.cv.cross_val_predict` with that tuning, and :func:`hold_policy_scores` turns the
-out-of-fold P(hold) and per-fold tau into outcome rates (:func:`graspprim.models.metrics.outcome_rates`).
+primitive's executions (:func:`graspprim.models.cv.best_hold_threshold`). :func:`cross_val_hold` runs the
+outer folds through :func:`graspprim.models.cv.cross_val_predict` with that tuning, and
+:func:`hold_policy_scores` turns the out-of-fold P(hold) and per-fold tau into outcome rates
+(:func:`graspprim.models.metrics.outcome_rates`).
 """
 
 from __future__ import annotations

@@ -74,5 +74,6 @@ def report(
             if "hold_policy" in m:
                 h = m["hold_policy"]
                 o = h["outcome_rates"]["overall"]
-                console.print(f"  {name:<8} {split:<17} hold-ability policy: tau {format_tau(h['tau'])} AUC {h['roc_auc']:.3f} "
-                              f"hold {o['hold']:.3f} drop {o['drop']:.3f} crush {o['crush']:.3f}", soft_wrap=True)
+                console.print(f"  {name:<8} {split:<17} hold-ability policy: tau {format_tau(h['tau'])} "
+                              f"AUC {h['roc_auc']:.3f} hold {o['hold']:.3f} drop {o['drop']:.3f} "
+                              f"crush {o['crush']:.3f}", soft_wrap=True)

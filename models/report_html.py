@@ -102,8 +102,8 @@ def _hold_table(result: ReportResult, split: str) -> str:
     if not names:
         return ""
     outs = ("hold", "drop", "crush", "no_stop")
-    head = ("<tr><th class='name'>policy</th><th>&tau; per primitive: mean (min&ndash;max over folds)</th><th>ROC-AUC of "
-            "P(hold) %</th>" + "".join(f"<th>{c.replace('_', ' ')} %</th>" for c in outs) + "</tr>")
+    head = ("<tr><th class='name'>policy</th><th>&tau; per primitive: mean (min&ndash;max over folds)</th>"
+            "<th>ROC-AUC of P(hold) %</th>" + "".join(f"<th>{c.replace('_', ' ')} %</th>" for c in outs) + "</tr>")
     rows = []
     for name in names:
         h = result.metrics["models"][name][split]["hold_policy"]
