@@ -9,10 +9,9 @@ Examples::
 
 Stop models (``dt, rf, hgb, logreg, temporal``) train on every paper-style group (label ``stop``) with the
 design matrix of :mod:`graspprim.models.features`. With ``--target hold`` they train on hold-ability
-(``outcome == 1``) instead, the card's task is ``hold``, and its ``decision_threshold`` holds one tau per
-primitive, chosen by inner episode-grouped CV on the whole training set
-(:func:`graspprim.models.hold_policy.tune_tau`): a service stops at the first group with
-``predict_proba(X)[:, 1] >= decision_threshold[primitive]``. ``primitive`` trains the
+(``outcome == 1``) instead, the card's task is ``hold``, and its ``decision_threshold`` is the tau chosen by
+inner episode-grouped CV on the whole training set (:func:`graspprim.models.hold_policy.tune_tau`): a service
+stops at the first group with ``predict_proba(X)[:, 1] >= decision_threshold``. ``primitive`` trains the
 primitive-choice tree of :mod:`graspprim.models.primitive` on a ``--primitive-mix all`` dataset with geometry.
 The folder gets ``model.skops`` and ``model_card.json`` (:mod:`graspprim.models.card`), including a cheap
 grouped CV summary unless ``--cv-folds 0``.
@@ -67,14 +66,7 @@ def _train_hold(dataset: Path, model: str, seed: int, history: int, cv_folds: in
     from graspprim.models.cv import episode_folds
     from graspprim.models.errors import DatasetColumnsError, ModelsError
     from graspprim.models.features import feature_names
-    from graspprim.models.hold_policy import (
-        POLICY,
-        TAU_GRID,
-        cross_val_hold,
-        hold_policy_scores,
-        hold_target,
-        tune_tau,
-    )
+    from graspprim.models.hold_policy import POLICY, TAU_GRID, cross_val_hold, hold_policy_scores, hold_target, tune_tau
     from graspprim.models.registry import MEMORYLESS, make_estimator
 
     groups = groups_view(load_frames(dataset))
@@ -109,8 +101,8 @@ def _train_hold(dataset: Path, model: str, seed: int, history: int, cv_folds: in
              "label": "hold-ability: outcome == 1 (stopping at this group holds)",
              "decision_threshold": tau, "decision_rule": POLICY,
              "threshold_tuning": {"grid": list(TAU_GRID), "inner_folds": inner_folds, "seed": seed,
-                                  "objective": "per primitive, the stop-at-first-positive hold rate on inner "
-                                               "episode-grouped folds of the whole training set"}}
+                                  "objective": "stop-at-first-positive hold rate on inner episode-grouped folds "
+                                               "of the whole training set"}}
     card = build_card(task="hold", model=model, estimator=estimator, features=names, history=history,
                       dataset=dataset, n_rows=len(y), n_positives=n_pos, fit_seconds=fit_s, seed=seed, cv=cv,
                       extra=extra)
@@ -189,16 +181,14 @@ def train(
     history: int = typer.Option(8, "--history", help="Previous groups appended to each row (stop models)."),
     cv_folds: int = typer.Option(5, "--cv-folds", help="Folds of the grouped CV summary in the card (0: none)."),
     target: str = typer.Option("stop", "--target", help="stop (the paper's label) | hold (hold-ability, "
-                               "outcome == 1, with a decision_threshold tuned per primitive)."),
+                               "outcome == 1, with a tuned decision_threshold)."),
 ) -> None:
     """Train a stop classifier (or the primitive chooser) on a dataset and write a model artifact folder."""
     card = train_model(dataset, model, out, seed=seed, history=history, cv_folds=cv_folds, target=target)
     cv = card.get("cv") or {}
     if card["task"] == "hold":
         hp = cv.get("hold_policy")
-        from graspprim.models.hold_policy import format_tau
-
-        summary = f"decision_threshold {format_tau(card['decision_threshold'])}; " + (
+        summary = f"decision_threshold {card['decision_threshold']:.2f}; " + (
             f"{cv['n_splits']}-fold grouped hold-ability policy: hold {hp['outcome_rates']['hold']:.3f}, drop "
             f"{hp['outcome_rates']['drop']:.3f}, crush {hp['outcome_rates']['crush']:.3f}" if hp else "no CV summary")
     elif card["task"] == "stop":

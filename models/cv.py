@@ -16,18 +16,17 @@ test fold.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 import pandas as pd
 from sklearn.model_selection import GroupKFold, StratifiedGroupKFold
 
-__all__ = ["PRIMITIVES", "REQUIRED_COLUMNS", "SPLIT_NAMES", "Fold", "OutOfFold", "Threshold", "best_hold_threshold",
-           "check_groups", "cross_val_predict", "episode_folds", "hold_rate_threshold", "inner_scores",
-           "object_folds", "split_folds", "thresholds_of_rows"]
+__all__ = ["REQUIRED_COLUMNS", "SPLIT_NAMES", "Fold", "OutOfFold", "best_hold_threshold", "check_groups",
+           "cross_val_predict", "episode_folds", "hold_rate_threshold", "inner_scores", "object_folds",
+           "split_folds"]
 
 SPLIT_NAMES = ("grouped_kfold", "leave_objects_out")
 REQUIRED_COLUMNS = {"episode_index": "integer", "group_index": "integer", "stop": "integer",
@@ -36,35 +35,6 @@ REQUIRED_COLUMNS = {"episode_index": "integer", "group_index": "integer", "stop"
 
 Fold = tuple[np.ndarray, np.ndarray]
 """(train row indices, test row indices) into the groups table."""
-
-PRIMITIVES = ("fingertip", "palm", "wrapping")
-"""Primitive names in the order of the paper's mode M = 1, 2, 3."""
-
-Threshold = float | Mapping[str, float]
-"""A decision threshold: one for every row, or one per primitive name (:data:`PRIMITIVES`)."""
-
-
-def thresholds_of_rows(threshold: Threshold, modes: npt.ArrayLike | None) -> np.ndarray | float:
-    """The threshold of each row: ``threshold`` itself, or for a per-primitive mapping the value of each row's
-    primitive (``modes`` the rows' M, 1..3, shape (n,)).
-
-    Raises:
-        ValueError: a mapping without ``modes``, or a mode whose primitive the mapping lacks.
-    """
-    if not isinstance(threshold, Mapping):
-        return float(threshold)
-    if modes is None:
-        raise ValueError("a per-primitive threshold needs the rows' mode M")
-    modes = np.asarray(modes, dtype=np.int64)
-    table = np.full(len(PRIMITIVES) + 1, np.nan)
-    for m, name in enumerate(PRIMITIVES, start=1):
-        if name in threshold:
-            table[m] = float(threshold[name])
-    out = table[np.clip(modes, 0, len(PRIMITIVES))]
-    if np.isnan(out).any():
-        raise ValueError(f"the threshold has no value for mode(s) {sorted(set(modes[np.isnan(out)].tolist()))}; "
-                         f"it covers {sorted(threshold)}")
-    return out
 
 
 def _errors() -> Any:
@@ -185,10 +155,9 @@ class OutOfFold:
         y_score: Probability of ``stop`` per group, shape (n,), or ``None`` if the model gives none.
         fold: Test-fold number of each group, shape (n,).
         fit_seconds: Wall time of fitting and predicting, per fold.
-        thresholds: Per fold, the decision threshold tuned inside that fold's training rows (``tune``): a float
-            or a per-primitive mapping (:data:`Threshold`); empty without tuning.
-        y_pred_tuned: Decisions ``y_score >= threshold of the row's fold (and primitive)``, or ``None`` without
-            tuning.
+        thresholds: Per fold, the decision threshold tuned inside that fold's training rows (``tune``), else
+            empty.
+        y_pred_tuned: Decisions ``y_score >= threshold of the row's fold``, or ``None`` without tuning.
     """
 
     model: str
@@ -198,7 +167,7 @@ class OutOfFold:
     y_score: np.ndarray | None
     fold: np.ndarray
     fit_seconds: list[float]
-    thresholds: list[Threshold] = field(default_factory=list)
+    thresholds: list[float] = field(default_factory=list)
     y_pred_tuned: np.ndarray | None = None
 
 
@@ -208,8 +177,7 @@ def _rows(X: Any, idx: np.ndarray) -> Any:
 
 def cross_val_predict(model: str, make: Callable[[], Any], X: Any, y: np.ndarray, folds: Sequence[Fold],
                       split: str, on_fold: Callable[[], None] | None = None,
-                      tune: Callable[[np.ndarray], Threshold] | None = None,
-                      modes: npt.ArrayLike | None = None) -> OutOfFold:
+                      tune: Callable[[np.ndarray], float] | None = None) -> OutOfFold:
     """Fit a fresh estimator per fold and collect its held-out decisions.
 
     Args:
@@ -222,9 +190,7 @@ def cross_val_predict(model: str, make: Callable[[], Any], X: Any, y: np.ndarray
         split: Split name recorded in the result.
         on_fold: Called after each fold (progress bars).
         tune: Given a fold's training row indices, returns a decision threshold chosen from those rows only
-            (e.g. :func:`hold_rate_threshold`), a float or per primitive; applied to the fold's test scores as
-            ``y_pred_tuned``.
-        modes: The mode M of every row, shape (n,); needed when ``tune`` returns per-primitive thresholds.
+            (e.g. :func:`hold_rate_threshold`); applied to the fold's test scores as ``y_pred_tuned``.
 
     Returns:
         The pooled out-of-fold decisions.
@@ -235,8 +201,7 @@ def cross_val_predict(model: str, make: Callable[[], Any], X: Any, y: np.ndarray
     fold_of = np.full(len(y), -1, np.int64)
     has_score = True
     seconds: list[float] = []
-    thresholds: list[Threshold] = []
-    modes = None if modes is None else np.asarray(modes)
+    thresholds: list[float] = []
     tuned = np.full(len(y), -1, np.int64)
     for k, (train, test) in enumerate(folds):
         start = time.perf_counter()
@@ -248,9 +213,8 @@ def cross_val_predict(model: str, make: Callable[[], Any], X: Any, y: np.ndarray
             classes = list(getattr(est, "classes_", [0, 1]))
             score[test] = proba[:, classes.index(1)] if 1 in classes else 0.0
             if tune is not None:
-                thresholds.append(tune(np.asarray(train)))
-                cut = thresholds_of_rows(thresholds[-1], None if modes is None else modes[test])
-                tuned[test] = (score[test] >= cut).astype(np.int64)
+                thresholds.append(float(tune(np.asarray(train))))
+                tuned[test] = (score[test] >= thresholds[-1]).astype(np.int64)
         else:
             has_score = False
         fold_of[test] = k

@@ -7,7 +7,7 @@ The paper's Table III is a reference row throughout.
 
 Beside the paper-label (``stop``) metrics, which are unchanged, every model also gets a *hold-ability policy*
 row per split (:mod:`graspprim.models.hold_policy`): the same estimator trained on ``outcome == 1``, stopping
-at the first group with P(hold) >= tau of its primitive, tau tuned inside each training set; stored as
+at the first group with P(hold) >= tau, tau tuned inside each training set; stored as
 ``metrics["models"][model][split]["hold_policy"]``.
 """
 

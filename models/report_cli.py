@@ -49,7 +49,6 @@ def report(
 
     from graspprim.dataset.groups import groups_view
     from graspprim.dataset.reader import load_frames
-    from graspprim.models.hold_policy import format_tau
     from graspprim.models.report import ReportConfig, build_report, planned_steps, write_report
 
     console = Console(stderr=True)
@@ -74,6 +73,5 @@ def report(
             if "hold_policy" in m:
                 h = m["hold_policy"]
                 o = h["outcome_rates"]["overall"]
-                console.print(f"  {name:<8} {split:<17} hold-ability policy: tau {format_tau(h['tau'])} "
-                              f"AUC {h['roc_auc']:.3f} hold {o['hold']:.3f} drop {o['drop']:.3f} "
-                              f"crush {o['crush']:.3f}", soft_wrap=True)
+                console.print(f"  {name:<8} {split:<17} hold-ability policy: tau {h['tau']:.3f} AUC {h['roc_auc']:.3f} "
+                              f"hold {o['hold']:.3f} drop {o['drop']:.3f} crush {o['crush']:.3f}", soft_wrap=True)

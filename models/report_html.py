@@ -102,24 +102,22 @@ def _hold_table(result: ReportResult, split: str) -> str:
     if not names:
         return ""
     outs = ("hold", "drop", "crush", "no_stop")
-    head = ("<tr><th class='name'>policy</th><th>&tau; per primitive: mean (min&ndash;max over folds)</th>"
-            "<th>ROC-AUC of P(hold) %</th>" + "".join(f"<th>{c.replace('_', ' ')} %</th>" for c in outs) + "</tr>")
+    head = ("<tr><th class='name'>policy</th><th>&tau; mean (min&ndash;max over folds)</th><th>ROC-AUC of "
+            "P(hold) %</th>" + "".join(f"<th>{c.replace('_', ' ')} %</th>" for c in outs) + "</tr>")
     rows = []
     for name in names:
         h = result.metrics["models"][name][split]["hold_policy"]
         o = h["outcome_rates"]["overall"]
-        spread = "<br>".join(
-            f"{p} {h['tau'][p]:.2f} ({min(t[p] for t in h['tau_per_fold']):.2f}&ndash;"
-            f"{max(t[p] for t in h['tau_per_fold']):.2f})" for p in h["tau"])
+        taus = h["tau_per_fold"]
         rows.append(f"<tr><td class='name'>{html.escape(name)}, hold-ability policy</td>"
-                    f"<td>{spread}</td><td>{_pct(h['roc_auc'])}</td>"
+                    f"<td>{h['tau']:.3f} ({min(taus):.2f}&ndash;{max(taus):.2f})</td><td>{_pct(h['roc_auc'])}</td>"
                     + "".join(f"<td>{_pct(o[c])}</td>" for c in outs) + "</tr>")
     for label, rates in (("oracle: stop at first hold", result.metrics["oracle"]["first_hold"]),
                          ("baseline: never stop (close fully)", result.metrics["oracle"]["close_fully"])):
         o = rates["overall"]
         rows.append(f"<tr class='reference'><td class='name'>{label}</td><td>&ndash;</td><td>&ndash;</td>"
                     + "".join(f"<td>{_pct(o[c])}</td>" for c in outs) + "</tr>")
-    return (f"<h3>Hold-ability policy: stop at the first group with P(hold) &ge; &tau; of its primitive</h3><table "
+    return (f"<h3>Hold-ability policy: stop at the first group with P(hold) &ge; &tau;</h3><table "
             f"class='hold-policy' id='hold-policy-{split}'>{head}{''.join(rows)}</table>"
             f"<h4>Hold-ability policy per category</h4>"
             + _category_table(result, split, [(f"{n} hold policy", result.metrics["models"][n][split]["hold_policy"]
@@ -224,11 +222,9 @@ def render_html(result: ReportResult, pngs: dict[str, Path]) -> str:
                      "<code>outcome == 1</code> (&ldquo;would stopping at this group hold?&rdquo;, true for a run of "
                      "groups per execution) instead of the paper's <code>stop</code> label (one group per execution "
                      "against ~50 near-identical negatives). The hand stops at the first group whose out-of-fold "
-                     "P(hold) &ge; &tau; of its primitive; each primitive's &tau; comes from the grid "
-                     + ", ".join(f"{t:g}" for t in cfg["tau_grid"])
+                     "P(hold) &ge; &tau;; &tau; comes from the grid " + ", ".join(f"{t:g}" for t in cfg["tau_grid"])
                      + f" and is chosen per outer fold on {cfg['inner_folds']} inner episode-grouped folds of that "
-                     "fold's training set only (never on test rows), maximising the hold rate of that primitive's "
-                     "executions. The paper-label rows above are unchanged.</p>")
+                     "fold's training set only (never on test rows). The paper-label rows above are unchanged.</p>")
     for split in SPLIT_NAMES:
         parts.append(f"<h2 id='split-{split}'>{SPLIT_TITLES[split].capitalize()}</h2>")
         parts.append(_metrics_table(result, split))

@@ -18,7 +18,6 @@ from typing import Any
 
 import numpy as np
 
-from graspprim.models.cv import PRIMITIVES
 from graspprim.service.group import GroupValues, encode_current
 
 __all__ = ["History", "LoadedModel", "load_model"]
@@ -88,7 +87,6 @@ class LoadedModel:
     n_features: int = 20
     loaded_at: float = field(default_factory=time.time)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
-    _thresholds: tuple[float, float, float] | None = field(default=None, repr=False)
 
     @property
     def task(self) -> str:
@@ -114,22 +112,10 @@ class LoadedModel:
         classes = list(getattr(est, "classes_", [0, 1]))
         return proba[:, classes.index(1)] if 1 in classes else proba[:, -1]
 
-    @property
-    def thresholds(self) -> tuple[float, float, float]:
-        """The decision threshold of each mode M = 1, 2, 3: a hold model's tau per primitive (from
-        ``graspprim train --target hold``; one number for all in cards written before per-primitive tuning),
-        else the estimator's own threshold (0.5 for sklearn's argmax)."""
-        if self._thresholds is None:
-            if self.task == "hold":
-                tau = self.card["decision_threshold"]
-                values = [tau[name] if isinstance(tau, dict) else tau for name in PRIMITIVES]
-            else:
-                values = [getattr(self.estimator, "threshold", 0.5)] * len(PRIMITIVES)
-            self._thresholds = tuple(float(v) for v in values)
-        return self._thresholds
-
-    def _threshold(self, mode: int) -> float:
-        return self.thresholds[mode - 1]
+    def _threshold(self) -> float:
+        if self.task == "hold":  # P(hold) >= the tau tuned in training (graspprim train --target hold)
+            return float(self.card["decision_threshold"])
+        return float(getattr(self.estimator, "threshold", 0.5))
 
     def decide(self, g: GroupValues, history: History | None = None) -> tuple[bool, float]:
         """Stop decision for one group; ``history`` (if given) supplies the previous groups and is updated."""
@@ -137,28 +123,27 @@ class LoadedModel:
             label, p = self.compiled.decide(*g)
             if history is not None and self.history:
                 history.push(encode_current(*g))
-            return self._compiled_stop(label, p, g[0]), p
+            return self._compiled_stop(label, p), p
         current = encode_current(*g)
         row = history.row(current, self.history) if history is not None else History().row(current, self.history)
         if history is not None:
             history.push(current)
         p = float(self._proba(np.asarray([row], dtype=np.float32))[0])
-        return self._stop_of(p, g[0]), p
+        return self._stop_of(p), p
 
-    def _stop_of(self, p: float, mode: int) -> bool:
-        t = self._threshold(mode)
+    def _stop_of(self, p: float) -> bool:
+        t = self._threshold()
         # sklearn's predict is argmax of predict_proba (ties go to class 0); TemporalClassifier and hold models
         # use p >= threshold.
         return p >= t if (self.task == "hold" or hasattr(self.estimator, "threshold")) else p > t
 
-    def _compiled_stop(self, label: int, p: float, mode: int) -> bool:
-        return p >= self._threshold(mode) if self.task == "hold" else bool(label == 1)
+    def _compiled_stop(self, label: int, p: float) -> bool:
+        return p >= self._threshold() if self.task == "hold" else bool(label == 1)
 
     def decide_many(self, groups: list[GroupValues], sequence: bool) -> list[tuple[bool, float]]:
         """Decisions for many groups: independent (no history) or, with ``sequence``, one execution in order."""
         if self.compiled is not None:
-            return [(self._compiled_stop(lab, p, g[0]), p) for g, (lab, p) in
-                    ((g, self.compiled.decide(*g)) for g in groups)]
+            return [(self._compiled_stop(lab, p), p) for lab, p in (self.compiled.decide(*g) for g in groups)]
         hist = History()
         rows = []
         for g in groups:
@@ -167,7 +152,7 @@ class LoadedModel:
             if sequence:
                 hist.push(current)
         ps = self._proba(np.asarray(rows, dtype=np.float32).reshape(len(rows), self.n_features))
-        return [(self._stop_of(float(p), g[0]), float(p)) for g, p in zip(groups, ps, strict=True)]
+        return [(self._stop_of(float(p)), float(p)) for p in ps]
 
     def naive_decide(self, g: GroupValues) -> tuple[bool, float]:
         """The same decision through sklearn's ``predict`` + ``predict_proba`` on one row (the naive baseline)."""

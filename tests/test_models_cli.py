@@ -67,9 +67,7 @@ def test_hold_target_round_trip(dataset: Path, tmp_path: Path) -> None:
     assert "decision_threshold" in result.output and "hold-ability policy" in result.output
     est, card = load_artifact(out)
     assert card["task"] == "hold" and card["model"] == "dt" and card["label"].startswith("hold-ability")
-    tau_card = card["decision_threshold"]  # one tau per primitive, each from the grid
-    assert sorted(tau_card) == ["fingertip", "palm", "wrapping"] and set(tau_card.values()) <= set(TAU_GRID)
-    assert card["threshold_tuning"]["grid"] == list(TAU_GRID)
+    assert card["decision_threshold"] in TAU_GRID and card["threshold_tuning"]["grid"] == list(TAU_GRID)
     groups = groups_view(load_frames(dataset)).sort_values(["episode_index", "group_index"]).reset_index(drop=True)
     X, _, _ = design_matrix(groups, 8)
     y_hold = (groups["outcome"] == 1).to_numpy()

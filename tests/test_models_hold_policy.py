@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 from sklearn.tree import DecisionTreeClassifier
 
-from graspprim.models.cv import PRIMITIVES, check_groups, episode_folds, object_folds, thresholds_of_rows
+from graspprim.models.cv import check_groups, episode_folds, object_folds
 from graspprim.models.errors import ModelsError
 from graspprim.models.hold_policy import (
     TAU_GRID,
@@ -89,20 +89,18 @@ def test_a_perfect_hold_feature_gives_the_oracle(groups):
         assert oracle["overall"]["hold"] < 1.0  # some executions never hold
         assert scores["outcome_rates"] == oracle
         assert scores["roc_auc"] == 1.0
-        # every tau ties; the lowest wins, for every primitive
-        assert scores["tau_per_fold"] == [dict.fromkeys(PRIMITIVES, min(TAU_GRID))] * len(folds)
+        assert scores["tau_per_fold"] == [min(TAU_GRID)] * len(folds)  # every tau ties; the lowest wins
 
 
 def test_tau_is_tuned_to_skip_a_spurious_bump(groups):
     """Designed scores: only tau in (0.72, 0.9] holds everywhere; the lowest such grid value, 0.75, is chosen."""
     X = np.column_stack([_designed_scores(groups), np.arange(len(groups))])
     train = np.arange(len(groups))
-    assert tune_tau(_ColumnScore, X, groups, train, seed=0) == dict.fromkeys(PRIMITIVES, 0.75)
+    assert tune_tau(_ColumnScore, X, groups, train, seed=0) == 0.75
     folds = episode_folds(groups, 4, 0)
     oof = cross_val_hold("col", _ColumnScore, X, groups, folds, "grouped_kfold")
     scores = hold_policy_scores(oof, groups)
-    assert scores["tau_per_fold"] == [dict.fromkeys(PRIMITIVES, 0.75)] * 4
-    assert scores["tau"] == dict.fromkeys(PRIMITIVES, 0.75)
+    assert scores["tau_per_fold"] == [0.75] * 4 and scores["tau"] == 0.75
     assert scores["outcome_rates"] == _oracle(groups)
     assert policy_outcomes(groups, X[:, 0], 0.7)["overall"]["drop"] == 1.0  # an untuned low tau stops at the bump
 
@@ -134,29 +132,7 @@ def test_cross_val_hold_tunes_each_fold_on_its_training_set(groups):
     assert np.array_equal(oof.y_true, (groups["outcome"] == 1).to_numpy())
     for k, (train, test) in enumerate(folds):
         assert oof.thresholds[k] == tune_tau(_ColumnScore, X, groups, train, seed=3)
-        cut = thresholds_of_rows(oof.thresholds[k], groups["M"].to_numpy()[test])
-        assert np.array_equal(oof.y_pred_tuned[test], (oof.y_score[test] >= cut).astype(int))
-
-
-def test_each_primitive_gets_its_own_tau(groups):
-    """Fingertip executions show a spurious 0.85 bump before their 0.9 holds; palm executions (a fragile cup among
-    them) score their holds 0.6 and their crushes 0.95. No single tau serves both (0.9 crushes the palm-held cup,
-    0.5 stops the fingertip ones at the bump); one tau per primitive reaches the oracle."""
-    outcome, mode = groups["outcome"].to_numpy(), groups["M"].to_numpy()
-    score = np.where(outcome == 1, 0.9, np.where(outcome == 2, 0.95, 0.1))
-    score[(groups["group_index"].to_numpy() == 2) & (outcome == 0) & (mode == 1)] = 0.85
-    palm = mode == 2
-    score[palm] = np.where(outcome[palm] == 1, 0.6, np.where(outcome[palm] == 2, 0.95, 0.1))
-    X = np.column_stack([score, np.arange(len(groups))])
-    tau = tune_tau(_ColumnScore, X, groups, np.arange(len(groups)), seed=0)
-    assert tau["fingertip"] == 0.9 and tau["palm"] == 0.5
-    oracle = _oracle(groups)
-    assert policy_outcomes(groups, score, tau) == oracle
-    for single in TAU_GRID:
-        assert policy_outcomes(groups, score, single)["overall"]["hold"] < oracle["overall"]["hold"]
-    folds = episode_folds(groups, 4, 0)
-    assert hold_policy_scores(cross_val_hold("col", _ColumnScore, X, groups, folds, "grouped_kfold"),
-                              groups)["outcome_rates"] == oracle
+        assert np.array_equal(oof.y_pred_tuned[test], (oof.y_score[test] >= oof.thresholds[k]).astype(int))
 
 
 

@@ -67,7 +67,7 @@ def test_metrics_json_has_a_hold_policy_entry_per_model_and_split(built):
     result, paths, _, _ = built
     metrics = json.loads(paths["metrics"].read_text())
     grid = metrics["config"]["tau_grid"]
-    assert grid[0] == 0.5 and grid[-1] == 0.99 and metrics["config"]["hold_policy"] is True
+    assert grid[0] == 0.5 and grid[-1] == 0.95 and metrics["config"]["hold_policy"] is True
     for name in MODELS:
         for split, n_folds in (("grouped_kfold", 4), ("leave_objects_out", 3)):
             h = metrics["models"][name][split]["hold_policy"]
@@ -75,10 +75,8 @@ def test_metrics_json_has_a_hold_policy_entry_per_model_and_split(built):
             assert overall["hold"] + overall["drop"] + overall["crush"] == pytest.approx(1.0)
             assert overall["n_episodes"] == 48
             assert set(h["outcome_rates"]["by_category"]) == {"cup", "fruit", "slender", "flat", "container"}
-            assert len(h["tau_per_fold"]) == n_folds
-            for primitive in ("fingertip", "palm", "wrapping"):  # one tau per primitive and fold, from the grid
-                per_fold = [t[primitive] for t in h["tau_per_fold"]]
-                assert set(per_fold) <= set(grid) and h["tau"][primitive] == pytest.approx(np.mean(per_fold))
+            assert len(h["tau_per_fold"]) == n_folds and set(h["tau_per_fold"]) <= set(grid)
+            assert h["tau"] == pytest.approx(np.mean(h["tau_per_fold"]))
             assert 0.0 <= h["roc_auc"] <= 1.0
             oof = result.hold_oof[name, split]
             assert np.array_equal(oof.y_true, (result.groups["outcome"] == 1).to_numpy())
