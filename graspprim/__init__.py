@@ -5,7 +5,13 @@ The top-level folders of the repository are the subpackages ``graspprim.<folder>
 ``models``, ``planners``, ``service``, ``bench`` and ``tests``.
 """
 
-from graspprim.errors import GraspPrimError
+import os
+
+# MuJoCo picks its OpenGL backend when it is first imported; pictures (grasp --png, executor frames, the visual
+# hull) render offscreen on a headless machine only with EGL, so choose it before any submodule imports MuJoCo.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from graspprim.errors import GraspPrimError  # noqa: E402
 
 __version__ = "0.1.0"
 __all__ = ("GraspPrimError", "__version__")

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 
 import numpy as np
 from scipy.optimize import linprog
@@ -108,7 +107,6 @@ def render_silhouettes(spec, n_views: int = 13, width: int = 160, height: int = 
     Raises:
         PlannerError: MuJoCo cannot create a rendering context (set MUJOCO_GL=egl or osmesa).
     """
-    os.environ.setdefault("MUJOCO_GL", "egl")
     import mujoco
 
     model = mujoco.MjModel.from_xml_string(mjcf_from_spec(spec))

@@ -119,7 +119,6 @@ def execute(
     Outcomes: success (held, not crushed), slip (lifted, then moved > 5 mm in the grip), drop (not lifted),
     crush. Writes summary.json, outcomes.png, cups_deform.png (when cups ran), frames/*.png and report.html.
     """
-    os.environ.setdefault("MUJOCO_GL", "egl")  # the frames render offscreen; must precede MuJoCo's import
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 

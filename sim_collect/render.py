@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
+import mujoco
 import numpy as np
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-import mujoco  # noqa: E402  (MUJOCO_GL must be set before the import)
 
 
 def render_rgb(model: mujoco.MjModel, data: mujoco.MjData, width: int = 480, height: int = 360,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -54,8 +55,10 @@ def test_every_command_has_help():
 
 
 def test_grasp_command_reports_outcome_and_bad_input(tmp_path):
+    """From a shell that never set MUJOCO_GL (the Makefile and conftest do), --png still renders offscreen."""
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
     out = subprocess.run([sys.executable, "-m", "graspprim.cli", "grasp", "tissue_box", "--stop-deg", "120",
-                          "--png", str(tmp_path / "g.png")], capture_output=True, text=True, cwd=tmp_path)
+                          "--png", str(tmp_path / "g.png")], capture_output=True, text=True, cwd=tmp_path, env=env)
     assert out.returncode == 0, out.stderr
     assert "tissue_box [wrapping]" in out.stdout and "-> hold" in out.stdout
     assert (tmp_path / "g.png").stat().st_size > 10_000
