@@ -155,3 +155,16 @@ def test_bad_inputs_raise_clear_errors(catalog):
         env.step(200.0)
     with pytest.raises(ConfigError, match="frame_rate_hz"):
         GraspEnv(find_object(catalog, "apple"), "wrapping", frame_rate_hz=300.0)
+
+
+def test_the_readme_picture_shows_the_fingers_closing() -> None:
+    """The hand README's panels: the fingers' white pixels come together as the motor closes (0 -> 120 deg)."""
+    from graspprim.sim_collect.hand.picture import free_closing
+
+    def finger_spread(img) -> float:
+        cols = np.flatnonzero((img.min(axis=2) > 200).any(axis=0))  # columns with near-white finger pixels
+        return float(cols.max() - cols.min())
+
+    opened, closed = free_closing(0.0), free_closing(120.0)
+    assert opened.shape == closed.shape and opened.dtype == np.uint8
+    assert finger_spread(closed) < 0.7 * finger_spread(opened)
