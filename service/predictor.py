@@ -23,6 +23,21 @@ from graspprim.service.group import GroupValues, encode_current
 __all__ = ["History", "LoadedModel", "load_model"]
 
 _SLOT = 21  # 20 group features + validity flag per lag
+_DECIDING_THREAD = threading.local()
+
+
+def _one_openmp_thread() -> None:
+    """Limit OpenMP to one thread in the calling thread, once per thread (OpenMP's limit is per thread).
+
+    A decision is one row: a parallel region per row only wakes threads. Called from the service's worker
+    threads with the default pool (two threads here), a ``hgb`` decision took 11 ms instead of 0.8 ms, and in
+    two executor processes on two cores the pools oversubscribed the cores (the unseen catalog: 178 s instead
+    of 10 s). Only the models' OpenMP pools are limited; BLAS and open3d keep theirs.
+    """
+    if getattr(_DECIDING_THREAD, "limits", None) is None:
+        from threadpoolctl import threadpool_limits
+
+        _DECIDING_THREAD.limits = threadpool_limits(limits=1, user_api="openmp")  # held for the thread's life
 #: Longest history kept per stream (a model needing more than this sees zero-padded older slots).
 MAX_HISTORY = 64
 
@@ -107,6 +122,7 @@ class LoadedModel:
         if self.fast is not None:
             return self.fast.p_stop(X)
         est = self.estimator
+        _one_openmp_thread()
         with self._lock:  # torch modules are built lazily on first use; keep that single-threaded
             proba = est.predict_proba(X)
         classes = list(getattr(est, "classes_", [0, 1]))

@@ -283,3 +283,28 @@ def test_hold_model_stops_at_its_tuned_threshold(tmp_path, models_dir) -> None:
     # Groups a 0.5 threshold would stop on are held back by the tuned tau; confident ones still stop.
     assert any(0.5 < d["p_hold"] < 0.9 and not d["stop"] for d in decisions)
     assert any(d["stop"] for d in decisions)
+
+
+def test_model_decisions_run_on_one_openmp_thread(tmp_path) -> None:
+    """A boosting model decides from the service's worker threads; each such thread runs the model's OpenMP
+    regions on one thread (a per-row parallel region made a decision 14x slower on this machine)."""
+    import threading
+
+    from threadpoolctl import threadpool_info
+
+    from graspprim.service.predictor import load_model
+    from graspprim.service.testing import make_artifacts
+
+    folder = make_artifacts(tmp_path, models=("hgb",))
+    model = load_model("hgb", folder / "hgb")
+    seen: dict[str, object] = {}
+
+    def decide_in_a_worker_thread() -> None:
+        seen["decision"] = model.decide((2, (1,) * 8, (1,) * 8, 20))
+        seen["omp"] = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "openmp"]
+
+    worker = threading.Thread(target=decide_in_a_worker_thread)
+    worker.start()
+    worker.join()
+    assert isinstance(seen["decision"][0], bool) and 0.0 <= seen["decision"][1] <= 1.0
+    assert seen["omp"] and set(seen["omp"]) == {1}
