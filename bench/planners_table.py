@@ -17,21 +17,18 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import time
 from pathlib import Path
 
 import numpy as np
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-from graspprim.planners import dwa, floating_visual, stability_ga  # noqa: E402
-from graspprim.planners.flat_object import FlatObjectParams, flat_object_analysis, plan_flat_object  # noqa: E402
-from graspprim.planners.grasp import _jsonable  # noqa: E402
-from graspprim.planners.object_surface import mesh_from_spec  # noqa: E402
-from graspprim.planners.quality import quality_indices  # noqa: E402
-from graspprim.planners.three_finger import ThreeFingerParams, plan_three_finger_mesh  # noqa: E402
-from graspprim.sim_collect.catalog import load_catalog  # noqa: E402
+from graspprim.planners import dwa, floating_visual, stability_ga
+from graspprim.planners.flat_object import FlatObjectParams, flat_object_analysis, plan_flat_object
+from graspprim.planners.grasp import _jsonable
+from graspprim.planners.object_surface import mesh_from_spec
+from graspprim.planners.quality import quality_indices
+from graspprim.planners.three_finger import ThreeFingerParams, plan_three_finger_mesh
+from graspprim.sim_collect.catalog import load_catalog
 
 THIN = 0.015  # m: boxes thinner than this are "flat objects" for paper 001
 TABLE2 = [("Booklet", 3.05, 229, 0.1646, 110), ("Pamphlet", 0.59, 88, 0.0124, 80), ("Book", 14.0, 128, 0.1667, 80),

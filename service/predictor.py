@@ -23,6 +23,9 @@ from graspprim.service.group import GroupValues, encode_current
 __all__ = ["History", "LoadedModel", "load_model"]
 
 _SLOT = 21  # 20 group features + validity flag per lag
+#: Longest history kept per stream (a model needing more than this sees zero-padded older slots).
+MAX_HISTORY = 64
+
 _DECIDING_THREAD = threading.local()
 
 
@@ -32,14 +35,12 @@ def _one_openmp_thread() -> None:
     A decision is one row: a parallel region per row only wakes threads. Called from the service's worker
     threads with the default pool (two threads here), a ``hgb`` decision took 11 ms instead of 0.8 ms, and in
     two executor processes on two cores the pools oversubscribed the cores (the unseen catalog: 178 s instead
-    of 10 s). Only the models' OpenMP pools are limited; BLAS and open3d keep theirs.
+    of 12 s). Only the models' OpenMP pools are limited; BLAS and open3d keep theirs.
     """
     if getattr(_DECIDING_THREAD, "limits", None) is None:
         from threadpoolctl import threadpool_limits
 
         _DECIDING_THREAD.limits = threadpool_limits(limits=1, user_api="openmp")  # held for the thread's life
-#: Longest history kept per stream (a model needing more than this sees zero-padded older slots).
-MAX_HISTORY = 64
 
 
 class History:

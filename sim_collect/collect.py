@@ -160,8 +160,8 @@ def collect(cfg: CollectConfig, on_start: Callable[[int, int], None] | None = No
         on_start(stats.planned, stats.skipped)
     jobs = [(p, find_object(objects, p.object_name), cfg.fps) for p in todo]
     if cfg.workers > 1:
-        # Longest jobs first: a flexcomp cup costs ~15 rigid executions, and one left for last idles the other
-        # workers. Order of execution does not change the bytes (episodes are written by index).
+        # Longest jobs first: a flexcomp cup costs ~13 rigid executions (4.3x vs 56x real time), and one left
+        # for last idles the other workers. Order of execution does not change the bytes (written by index).
         jobs.sort(key=lambda job: not job[1].soft)
     if cfg.backend == "ray":
         results = _iter_ray(jobs, cfg.workers, cfg.address)

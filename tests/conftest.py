@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-import os
+import pytest
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-import pytest  # noqa: E402
-
-from graspprim.sim_collect.catalog import load_catalog  # noqa: E402
+from graspprim.sim_collect.catalog import load_catalog  # importing graspprim chooses MUJOCO_GL=egl
 
 
 @pytest.fixture(scope="session")

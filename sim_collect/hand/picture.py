@@ -12,7 +12,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from graspprim.sim_collect.catalog import find_object, load_catalog
+from graspprim.sim_collect.catalog import ObjectSpec, find_object, load_catalog
 from graspprim.sim_collect.env import GraspEnv
 from graspprim.sim_collect.render import render_rgb, save_montage
 
@@ -36,10 +36,10 @@ def free_closing(angle_deg: float) -> np.ndarray:
                       azimuth=90.0, elevation=0.0)
 
 
-def grasp_at(name: str, primitive: str, stop_deg: float, distance: float, azimuth: float, elevation: float,
-             lift: float) -> np.ndarray:
-    """A catalog object approached with ``primitive`` and closed to ``stop_deg``."""
-    env = GraspEnv(find_object(load_catalog(), name), primitive)
+def grasp_at(spec: ObjectSpec, primitive: str, stop_deg: float, distance: float, azimuth: float,
+             elevation: float, lift: float) -> np.ndarray:
+    """The object ``spec`` approached with ``primitive`` and closed to ``stop_deg``."""
+    env = GraspEnv(spec, primitive)
     env.reset()
     env.close_to(stop_deg)
     pos = env.data.xpos[env.model.body("object").id]
@@ -51,8 +51,9 @@ def main(out: Path) -> Path:
     """Render the panels and write the montage to ``out``."""
     images = [free_closing(a) for a in FREE_ANGLES_DEG]
     titles = [f"A = {a:.0f} deg (free closing)" for a in FREE_ANGLES_DEG]
+    catalog = load_catalog()
     for name, primitive, stop, *view in GRASPS:
-        images.append(grasp_at(name, primitive, stop, *view))
+        images.append(grasp_at(find_object(catalog, name), primitive, stop, *view))
         titles.append(f"{primitive}: {name.replace('_', ' ')}, A = {stop:.0f} deg")
     return save_montage(images, titles, out)
 
