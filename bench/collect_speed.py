@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from graspprim.dataset.cli import summarize
-from graspprim.sim_collect.collect import CollectConfig, collect
+from graspprim.sim_collect.collect.loop import CollectConfig, collect
 
 
 def _run(out: Path, episodes: int, workers: int) -> dict:

@@ -23,7 +23,7 @@ import numpy as np
 
 from graspprim.features.errors import SelectionConfigError
 from graspprim.features.primitive_rule import PrimitiveRule
-from graspprim.sim_collect.hand_config import HandConfig
+from graspprim.sim_collect.hand.config import HandConfig
 
 MIN_POINTS = 50
 

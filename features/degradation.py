@@ -69,7 +69,7 @@ def camera_table(ranges: tuple[float, ...] = (0.5, 0.8, 1.2), seeds: int = 5) ->
     """Print width errors of a 60 x 40 x 50 mm box on the table seen by the simulated depth camera."""
     import mujoco
 
-    from graspprim.sim_collect.depth_camera import DepthCameraConfig, capture_point_cloud
+    from graspprim.sim_collect.world.depth_camera import DepthCameraConfig, capture_point_cloud
 
     xml = """<mujoco><worldbody><geom type="plane" size="2 2 0.01"/>
     <body pos="0 0 0.025"><geom type="box" size="0.03 0.02 0.025"/></body></worldbody></mujoco>"""

@@ -8,7 +8,7 @@ have to carry out the third grasp primitive [...] regardless of how large the th
 Terms: *width* is the object's extent along the fingers' closing direction, *thickness* its extent along
 the approach direction (how deep it would enter the hand), both in metres.
 
-The thresholds are derived from the hand (:class:`~graspprim.sim_collect.hand_config.HandConfig`) so that the
+The thresholds are derived from the hand (:class:`~graspprim.sim_collect.hand.config.HandConfig`) so that the
 paper's hand (fingertip thickness w = 20 mm) gives the paper's 18 mm / 36 mm:
 
 * fingertip: ``width < 0.9 w`` (18 mm) and ``thickness < 1.8 w`` (36 mm): the object fits between the two
@@ -71,14 +71,14 @@ class PrimitiveRule:
         """Derive the thresholds from a hand's fingertip thickness w and finger-root spacing.
 
         Args:
-            hand: a :class:`~graspprim.sim_collect.hand_config.HandConfig` (anything with
+            hand: a :class:`~graspprim.sim_collect.hand.config.HandConfig` (anything with
                 ``fingertip_thickness`` and ``root_spacing`` in metres); ``None`` uses the default hand.
 
         Returns:
             The rule; for the default hand (w = 20 mm) it reproduces the paper's 18 mm / 36 mm.
         """
         if hand is None:
-            from graspprim.sim_collect.hand_config import HandConfig
+            from graspprim.sim_collect.hand.config import HandConfig
 
             hand = HandConfig()
         w = float(hand.fingertip_thickness)

@@ -1,8 +1,10 @@
 """graspprim: data-driven grasp primitives for a soft suction gripper.
 
 The top-level folders of the repository are the subpackages ``graspprim.<folder>``:
-``sim_collect`` (MuJoCo hand, sensors, objects, environment), ``dataset``, ``features``,
-``models``, ``planners``, ``service``, ``bench`` and ``tests``.
+``sim_collect`` (the MuJoCo hand and world, data collection, closed-loop execution), ``dataset``,
+``features``, ``models`` (with ``models.evaluation``), ``planners`` and ``service``; this folder holds the
+root exception, the ``graspprim`` command and ``demo``. ``bench/`` and ``tests/`` are not installed.
+docs/architecture.md gives the layering: which package may import which.
 """
 
 import os

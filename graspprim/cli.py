@@ -26,11 +26,11 @@ def _register() -> None:
     from graspprim.dataset import cli as dataset_cli
     from graspprim.features import cli as features_cli
     from graspprim.models import cli as models_cli
-    from graspprim.models import report_cli
+    from graspprim.models.evaluation import cli as report_cli
     from graspprim.planners import cli as planners_cli
     from graspprim.service import cli as service_cli
-    from graspprim.sim_collect import cli as sim_cli
-    from graspprim.sim_collect import execute_cli
+    from graspprim.sim_collect.collect import cli as sim_cli
+    from graspprim.sim_collect.execute import cli as execute_cli
 
     app.command("grasp", help=sim_cli.grasp.__doc__)(sim_cli.grasp)
     app.command("collect", help=sim_cli.collect.__doc__)(sim_cli.collect)

@@ -2,7 +2,8 @@
 GRU temporal model, persisted artifacts with model cards, a compiled tree predictor, and primitive choice.
 
 Public names are imported lazily, so ``import graspprim.models`` (and the CLI's ``--help``) does not pull in
-torch. Cross-validation and reports live in ``models.cv``, ``models.metrics`` and ``models.report*``. Low-level
+torch. Cross-validation, metrics, the information ceiling and reports live in :mod:`graspprim.models.evaluation`,
+which imports from here and never the other way round; the ``train`` command (:mod:`.cli`) uses both. Low-level
 helpers (tree node checks, the GRU module, window reshaping) stay in their modules and are intentionally not
 re-exported.
 """

@@ -4,23 +4,19 @@ A card is a JSON object (``model_card.json``) with ``format`` :data:`CARD_FORMAT
 ``primitive``, or ``hold`` for a hold-ability model, whose card also carries its ``decision_threshold``), the
 model name, its input ``features`` and ``history``, the training ``dataset`` (path and a sha256 ``fingerprint``
 over its ``data/`` and ``meta/`` Parquet files), the ``training`` size, positives and time, a grouped 5-fold
-``cv`` summary (or ``null``), package ``versions`` and ``created_at`` (UTC, ISO 8601).
+``cv`` summary (:func:`graspprim.models.evaluation.card_cv.grouped_cv_summary`, or ``null``), package
+``versions`` and ``created_at`` (UTC, ISO 8601).
 """
 
 from __future__ import annotations
 
 import hashlib
 import importlib.metadata
-import time
-from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import pandas as pd
-
-__all__ = ["CARD_FORMAT", "TASKS", "build_card", "dataset_fingerprint", "grouped_cv_summary", "package_versions"]
+__all__ = ["CARD_FORMAT", "TASKS", "build_card", "dataset_fingerprint", "package_versions"]
 
 CARD_FORMAT = "graspprim-model-card/1"
 TASKS = ("stop", "primitive", "hold")
@@ -50,53 +46,6 @@ def package_versions() -> dict[str, str | None]:
         except importlib.metadata.PackageNotFoundError:
             out[name] = None
     return out
-
-
-def _rates(y: np.ndarray, p: np.ndarray) -> tuple[float | None, float | None]:
-    pos, neg = y == 1, y == 0
-    recall = float((p[pos] == 1).mean()) if pos.any() else None
-    specificity = float((p[neg] == 0).mean()) if neg.any() else None
-    return recall, specificity
-
-
-def grouped_cv_summary(make: Callable[[], Any], X: np.ndarray, y: np.ndarray, episodes: np.ndarray,
-                       n_splits: int = 5, seed: int = 0) -> dict[str, Any] | None:
-    """Pooled out-of-fold recall and specificity over a stratified k-fold grouped by episode.
-
-    Folds come from the CV package (:func:`graspprim.models.cv.episode_folds`, a shuffled
-    ``StratifiedGroupKFold``); when that module is not importable, or the data has fewer episodes or positives
-    than folds, the summary is ``None``.
-
-    Args:
-        make: Returns a fresh unfitted estimator.
-        X: Design matrix (n, d); y: labels (n,); episodes: episode id per row (n,).
-        n_splits: Number of folds.
-        seed: Fold shuffling seed.
-
-    Returns:
-        ``{"splitter", "n_splits", "seed", "recall", "specificity", "recall_per_fold", "specificity_per_fold",
-        "seconds"}`` or ``None``.
-    """
-    try:
-        from graspprim.models.cv import episode_folds
-    except ImportError:
-        return None
-    from graspprim.models.errors import ModelsError
-
-    start = time.perf_counter()
-    try:
-        folds = episode_folds(pd.DataFrame({"episode_index": episodes, "stop": y}), n_splits=n_splits, seed=seed)
-    except ModelsError:  # fewer episodes or positives than folds: no summary rather than no model
-        return None
-    pred = np.zeros_like(y)
-    per_fold: list[tuple[float | None, float | None]] = []
-    for train, test in folds:
-        pred[test] = make().fit(X[train], y[train]).predict(X[test])
-        per_fold.append(_rates(y[test], pred[test]))
-    recall, specificity = _rates(y, pred)
-    return {"splitter": "StratifiedGroupKFold(shuffle=True) by episode_index", "n_splits": n_splits, "seed": seed,
-            "recall": recall, "specificity": specificity, "recall_per_fold": [r for r, _ in per_fold],
-            "specificity_per_fold": [s for _, s in per_fold], "seconds": round(time.perf_counter() - start, 3)}
 
 
 def build_card(*, task: str, model: str, estimator: Any, features: list[str], history: int | None,

@@ -10,7 +10,7 @@ Examples::
 Stop models (``dt, rf, hgb, logreg, temporal``) train on every paper-style group (label ``stop``) with the
 design matrix of :mod:`graspprim.models.features`. With ``--target hold`` they train on hold-ability
 (``outcome == 1``) instead, the card's task is ``hold``, and its ``decision_threshold`` is the tau chosen by
-inner episode-grouped CV on the whole training set (:func:`graspprim.models.hold_policy.tune_tau`): a service
+inner episode-grouped CV on the whole training set (:func:`graspprim.models.evaluation.hold_policy.tune_tau`): a service
 stops at the first group with ``predict_proba(X)[:, 1] >= decision_threshold``. ``primitive`` trains the
 primitive-choice tree of :mod:`graspprim.models.primitive` on a ``--primitive-mix all`` dataset with geometry.
 The folder gets ``model.skops`` and ``model_card.json`` (:mod:`graspprim.models.card`), including a cheap
@@ -34,8 +34,9 @@ TARGETS = ("stop", "hold")
 def _train_stop(dataset: Path, model: str, seed: int, history: int, cv_folds: int) -> tuple[Any, dict[str, Any]]:
     from graspprim.dataset.groups import groups_view
     from graspprim.dataset.reader import load_frames
-    from graspprim.models.card import build_card, grouped_cv_summary
+    from graspprim.models.card import build_card
     from graspprim.models.errors import DatasetColumnsError
+    from graspprim.models.evaluation.card_cv import grouped_cv_summary
     from graspprim.models.features import feature_names
     from graspprim.models.registry import MEMORYLESS, make_estimator
 
@@ -62,11 +63,19 @@ def _train_hold(dataset: Path, model: str, seed: int, history: int, cv_folds: in
 
     from graspprim.dataset.groups import groups_view
     from graspprim.dataset.reader import load_frames
-    from graspprim.models.card import build_card, grouped_cv_summary
-    from graspprim.models.cv import episode_folds
+    from graspprim.models.card import build_card
     from graspprim.models.errors import DatasetColumnsError, ModelsError
+    from graspprim.models.evaluation.card_cv import grouped_cv_summary
+    from graspprim.models.evaluation.cv import episode_folds
+    from graspprim.models.evaluation.hold_policy import (
+        POLICY,
+        TAU_GRID,
+        cross_val_hold,
+        hold_policy_scores,
+        hold_target,
+        tune_tau,
+    )
     from graspprim.models.features import feature_names
-    from graspprim.models.hold_policy import POLICY, TAU_GRID, cross_val_hold, hold_policy_scores, hold_target, tune_tau
     from graspprim.models.registry import MEMORYLESS, make_estimator
 
     groups = groups_view(load_frames(dataset))

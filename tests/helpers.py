@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
 from sklearn.tree import DecisionTreeClassifier
+
+REPO = Path(__file__).resolve().parents[1]
+"""The repository root (tests/ is not installed, so paths to bench/ and the package folders start here)."""
 
 
 class NoProbaClassifier:
@@ -14,3 +21,38 @@ class NoProbaClassifier:
 
     def predict(self, X):
         return self.tree.predict(X)
+
+
+OBJECTS = [("cup_a", "cup", True), ("cup_b", "cup", True), ("apple", "fruit", False), ("pen", "slender", False),
+           ("book", "flat", False), ("bottle", "container", False)]
+
+
+def synthetic_groups(n_episodes: int = 60, seed: int = 2345) -> pd.DataFrame:
+    """A groups table shaped like ``groups_view``: switches close one by one, hold at k switches, crush later."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for ep in range(n_episodes):
+        name, category, fragile = OBJECTS[ep % len(OBJECTS)]
+        m = 1 + ep % 3
+        n_groups = int(rng.integers(14, 22))
+        touch_at = np.sort(rng.choice(np.arange(3, n_groups), 8, replace=True))
+        need = int(rng.integers(3, 6))  # switches needed for a hold
+        crush_after = int(rng.integers(3, 6))
+        hold_from = None
+        for g in range(n_groups):
+            t = (touch_at <= g).astype(np.int64)
+            p = (touch_at + 2 <= g).astype(np.int64)
+            holding = t.sum() >= need and p.sum() >= 1
+            if holding and hold_from is None:
+                hold_from = g
+            outcome = 0 if not holding else (2 if fragile and g >= hold_from + crush_after else 1)
+            row = {"episode_index": ep, "group_index": g, "frame_start": 4 * g, "n_frames": 4, "M": m,
+                   **{f"T{i}": t[i] for i in range(8)}, **{f"P{i}": p[i] for i in range(8)},
+                   "A_bin": min(g + 2, 35), "A_deg": np.float32(5.0 * g + 11), "stop": int(g == hold_from),
+                   "outcome": outcome, "object": name, "category": category,
+                   "primitive": ("fingertip", "palm", "wrapping")[m - 1], "task": "grasp"}
+            rows.append(row)
+    df = pd.DataFrame(rows)
+    for c in ("object", "category", "primitive", "task"):
+        df[c] = df[c].astype("string")
+    return df

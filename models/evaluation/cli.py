@@ -1,0 +1,77 @@
+"""``graspprim report``: cross-validate the stop classifiers and write the report (HTML + PNG + JSON).
+
+Examples::
+
+    graspprim report /work/datasets/default_510 --out report/            # every model, 10 folds
+    graspprim report out/ds --out report/ --models dt,rf --folds 5 --seed 1
+
+The output folder gets ``metrics.json``, one PNG per figure and ``index.html``, a self-contained page (the
+PNGs are embedded as data URIs, so it can be mailed on its own).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import typer
+
+__all__ = ["parse_models", "report"]
+
+
+def parse_models(models: str) -> tuple[str, ...]:
+    """Split a comma-separated list of registry names, checking each.
+
+    Raises:
+        ModelsError: naming an unknown model and listing the valid ones.
+    """
+    from graspprim.models.errors import ModelsError
+    from graspprim.models.registry import MODEL_NAMES
+
+    names = tuple(n.strip() for n in models.split(",") if n.strip())
+    unknown = [n for n in names if n not in MODEL_NAMES]
+    if unknown or not names:
+        raise ModelsError(f"unknown model(s) {unknown or [models]}; expected a comma-separated subset of "
+                          f"{list(MODEL_NAMES)}")
+    return tuple(dict.fromkeys(names))
+
+
+def report(
+    dataset: Path = typer.Argument(..., help="Dataset folder (LeRobot v3.0 layout, from `graspprim collect`)."),
+    out: Path = typer.Option(..., "--out", help="Output folder for index.html, PNGs and metrics.json."),
+    models: str = typer.Option("dt,rf,hgb,logreg,temporal", "--models", help="Comma-separated registry names."),
+    seed: int = typer.Option(0, "--seed", help="Seed of fold shuffling and of the models."),
+    folds: int = typer.Option(10, "--folds", min=2, help="Folds of the episode-grouped split (the paper's 10)."),
+) -> None:
+    """Cross-validate the stop classifiers (episode-grouped k-fold and leave-objects-out) and write a report."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from graspprim.dataset.groups import groups_view
+    from graspprim.dataset.reader import load_frames
+    from graspprim.models.evaluation.report import ReportConfig, build_report, planned_steps, write_report
+
+    console = Console(stderr=True)
+    start = time.perf_counter()
+    config = ReportConfig(models=parse_models(models), seed=seed, folds=folds)
+    groups = groups_view(load_frames(Path(dataset)))
+    columns = (TextColumn("[bold]{task.description:<34}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+    with Progress(*columns, console=console) as progress:
+        task = progress.add_task("cross-validation", total=planned_steps(config, groups))
+        result = build_report(groups, config,
+                              progress=lambda what: progress.update(task, advance=1, description=what))
+        progress.update(task, description="figures and page")
+        paths = write_report(result, out, runtime_s=time.perf_counter() - start)
+    console.print(f"wrote {paths['html']} and {paths['metrics']} ({len(paths) - 2} PNGs) "
+                  f"in {time.perf_counter() - start:.0f} s")
+    table = result.metrics["models"]
+    for name in config.models:
+        for split, m in table[name].items():
+            hold = m["outcome_rates"]["overall"]["hold"]
+            console.print(f"  {name:<8} {split:<17} recall {m['recall']:.3f} spec {m['specificity']:.3f} "
+                          f"bal.acc {m['balanced_accuracy']:.3f} hold {hold:.3f}", soft_wrap=True)
+            if "hold_policy" in m:
+                h = m["hold_policy"]
+                o = h["outcome_rates"]["overall"]
+                console.print(f"  {name:<8} {split:<17} hold-ability policy: tau {h['tau']:.3f} AUC {h['roc_auc']:.3f} "
+                              f"hold {o['hold']:.3f} drop {o['drop']:.3f} crush {o['crush']:.3f}", soft_wrap=True)

@@ -1,0 +1,132 @@
+"""The hold-ability stop policy: learn P(hold) per group, stop at the first group with P(hold) >= tau.
+
+The paper's label ``stop`` marks one group per execution (the first whose outcome is hold) against ~50
+near-identical negatives; on continuously logged data a classifier of that label fires long before the
+marked group, so "stop at the first positive" holds in few executions. This module trains the same
+estimators on the *hold-ability* target ``y_hold = (outcome == 1)`` instead -- "would stopping now hold?",
+a property of every group rather than of one moment -- and stops at the first group whose predicted
+P(hold) reaches a threshold tau.
+
+tau is never chosen on a test fold: :func:`tune_tau` splits the training rows it is given into inner
+episode-grouped folds (:func:`graspprim.models.evaluation.cv.inner_scores`), scores them out-of-fold, and picks the
+candidate of :data:`TAU_GRID` with the highest inner stop-at-first-positive hold rate
+(:func:`graspprim.models.evaluation.cv.best_hold_threshold`). :func:`cross_val_hold` runs the outer folds through
+:func:`graspprim.models.evaluation.cv.cross_val_predict` with that tuning, and :func:`hold_policy_scores` turns the
+out-of-fold P(hold) and per-fold tau into outcome rates (:func:`graspprim.models.evaluation.metrics.outcome_rates`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import pandas as pd
+from sklearn.metrics import roc_auc_score
+
+from graspprim.models.evaluation.cv import Fold, OutOfFold, best_hold_threshold, cross_val_predict, inner_scores
+from graspprim.models.evaluation.metrics import first_stop_outcomes, outcome_rates
+
+__all__ = ["DEFAULT_TAU", "POLICY", "TAU_GRID", "cross_val_hold", "hold_policy_scores", "hold_target",
+           "policy_outcomes", "tune_tau"]
+
+TAU_GRID = tuple(round(0.5 + 0.05 * i, 2) for i in range(10))
+"""Candidate thresholds on P(hold): 0.50, 0.55, ..., 0.95."""
+DEFAULT_TAU = 0.5
+"""tau used when a training set is too small for inner folds."""
+POLICY = "stop at the first group whose P(hold) >= tau (tau tuned on inner episode folds of the training set)"
+
+
+def hold_target(groups: pd.DataFrame) -> np.ndarray:
+    """``1`` where stopping at the group's start holds (``outcome == 1``), else ``0``; int64, shape (n,)."""
+    return (groups["outcome"].to_numpy() == 1).astype(np.int64)
+
+
+def policy_outcomes(groups: pd.DataFrame, p_hold: npt.ArrayLike, tau: float | npt.ArrayLike) -> dict[str, Any]:
+    """Outcome rates of stopping at the first group with ``p_hold >= tau``.
+
+    Args:
+        groups: One row per group with ``episode_index, group_index, outcome`` (and ``category``).
+        p_hold: P(hold) per row of ``groups``, shape (n,) (out-of-fold when measuring a model).
+        tau: One threshold, or one per row (each row's fold's threshold), shape (n,).
+
+    Returns:
+        :func:`~graspprim.models.evaluation.metrics.outcome_rates` of the policy: overall and per category.
+    """
+    p = np.asarray(p_hold, dtype=np.float64).ravel()
+    return outcome_rates(first_stop_outcomes(groups, p >= np.asarray(tau, dtype=np.float64)))
+
+
+def tune_tau(make: Callable[[], Any], X: Any, groups: pd.DataFrame, train: np.ndarray, seed: int = 0,
+             inner_folds: int = 2, grid: Sequence[float] = TAU_GRID) -> float:
+    """tau maximising the inner stop-at-first-positive hold rate, from the training rows ``train`` only.
+
+    Args:
+        make: Estimator factory with ``predict_proba``.
+        X: Design matrix of all groups, row-aligned with ``groups`` (episode/group order).
+        groups: The checked groups table (``episode_index, outcome``).
+        train: Indices of the training rows; no other row of ``X`` or ``groups`` is read.
+        seed: Seed of the inner folds.
+        inner_folds: Number of inner episode-grouped folds.
+        grid: Candidate thresholds (ties go to the lowest).
+
+    Returns:
+        The chosen tau (:data:`DEFAULT_TAU` when fewer than two inner folds are possible).
+    """
+    train = np.sort(np.asarray(train))
+    y_hold = hold_target(groups)
+    score = inner_scores(make, X, y_hold, groups, train, seed, inner_folds)
+    if score is None:
+        return DEFAULT_TAU
+    return best_hold_threshold(score, groups["outcome"].to_numpy()[train],
+                               groups["episode_index"].to_numpy()[train], np.sort(np.asarray(grid, float)))
+
+
+def cross_val_hold(model: str, make: Callable[[], Any], X: Any, groups: pd.DataFrame, folds: Sequence[Fold],
+                   split: str, seed: int = 0, inner_folds: int = 2, grid: Sequence[float] = TAU_GRID,
+                   on_fold: Callable[[], None] | None = None) -> OutOfFold:
+    """Out-of-fold P(hold) and per-fold tau of one model on one split.
+
+    Each outer fold fits a fresh estimator on its training rows with target :func:`hold_target`, scores its
+    test rows, and gets its tau from :func:`tune_tau` on its training rows only.
+
+    Args:
+        model, make, X, folds, split, on_fold: As :func:`~graspprim.models.evaluation.cv.cross_val_predict`.
+        groups: The checked groups table, row-aligned with ``X``.
+        seed, inner_folds, grid: As :func:`tune_tau`.
+
+    Returns:
+        An :class:`~graspprim.models.evaluation.cv.OutOfFold` whose ``y_true`` is ``y_hold``, ``y_score`` P(hold),
+        ``thresholds`` the tau of each fold and ``y_pred_tuned`` the decisions ``P(hold) >= tau``.
+
+    Raises:
+        ModelsError: if the estimator has no ``predict_proba``.
+    """
+    from graspprim.models.errors import ModelsError
+
+    def tune(train: np.ndarray) -> float:
+        return tune_tau(make, X, groups, train, seed, inner_folds, grid)
+
+    oof = cross_val_predict(model, make, X, hold_target(groups), folds, split, on_fold=on_fold, tune=tune)
+    if oof.y_score is None or oof.y_pred_tuned is None:
+        raise ModelsError(f"model {model!r} has no predict_proba; the hold-ability policy needs P(hold)")
+    return oof
+
+
+def hold_policy_scores(oof: OutOfFold, groups: pd.DataFrame, grid: Sequence[float] = TAU_GRID) -> dict[str, Any]:
+    """The report entry of a hold-ability run (:func:`cross_val_hold`).
+
+    Returns:
+        ``{"target", "policy", "outcome_rates", "tau" (mean over folds), "tau_per_fold", "tau_grid",
+        "roc_auc" (pooled out-of-fold P(hold) vs outcome == hold), "n_folds", "fit_seconds"}``.
+    """
+    if oof.y_score is None or oof.y_pred_tuned is None:
+        raise ValueError("hold_policy_scores needs scores and tuned decisions (cross_val_hold)")
+    y = oof.y_true
+    auc = float(roc_auc_score(y, oof.y_score)) if 0 < y.sum() < len(y) else float("nan")
+    return {"target": "hold-ability: outcome == 1", "policy": POLICY,
+            "outcome_rates": outcome_rates(first_stop_outcomes(groups, oof.y_pred_tuned)),
+            "tau": float(np.mean(oof.thresholds)), "tau_per_fold": [float(t) for t in oof.thresholds],
+            "tau_grid": [float(t) for t in grid], "roc_auc": auc, "n_folds": len(oof.thresholds),
+            "fit_seconds": float(sum(oof.fit_seconds))}

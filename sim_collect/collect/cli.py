@@ -1,0 +1,82 @@
+"""Command-line jobs of the simulation package: ``graspprim grasp`` and ``graspprim collect``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+OBJECTS_HELP = "Object catalog YAML (default: the shipped catalog, sim_collect/objects/default.yaml)."
+
+
+def grasp(
+    name: str = typer.Argument(..., help="Object name in the catalog, e.g. apple or paper_cup_70."),
+    primitive: str = typer.Option("wrapping", help="Grasp primitive: fingertip, palm or wrapping."),
+    stop_deg: float = typer.Option(90.0, min=0.0, max=180.0, help="Motor angle A to stop closing at (deg)."),
+    objects: Path = typer.Option(None, "--objects", help=OBJECTS_HELP),
+    seed: int = typer.Option(0, help="Seed of the execution's randomisation."),
+    no_suction: bool = typer.Option(False, "--no-suction", help="Switch the vacuum pump off."),
+    png: Path = typer.Option(None, help="Write a rendered picture of the final state here."),
+) -> None:
+    """Run one grasp execution: approach, close to --stop-deg, lift 10 cm, hold 1 s, and score it."""
+    from graspprim.sim_collect.collect.holding import try_hold
+    from graspprim.sim_collect.world.catalog import find_object, load_catalog
+    from graspprim.sim_collect.world.env import GraspEnv
+
+    spec = find_object(load_catalog(objects), name)
+    env = GraspEnv(spec, primitive, seed=seed, suction=not no_suction)
+    env.reset()
+    frames = env.close_to(stop_deg)
+    last = frames[-1] if frames else env.observe()
+    result = try_hold(env)
+    typer.echo(f"{spec.name} [{primitive}] stop at A={last.A_deg:.1f} deg (bin {last.A_bin}): "
+               f"T={''.join(map(str, last.T))} P={''.join(map(str, last.P))} -> {result.name} "
+               f"(slip {result.slip_m * 1000:.1f} mm, lifted {result.lifted_m * 1000:.0f} mm, "
+               f"peak squeeze {result.max_squeeze_n:.2f} N, deform rate {result.max_deform_rate:.3f})")
+    if png is not None:
+        from graspprim.sim_collect.world.render import render_rgb, save_montage
+
+        save_montage([render_rgb(env.model, env.data, lookat=(0, 0, 0.15))], [f"{spec.name}: {result.name}"], png)
+        typer.echo(f"wrote {png}")
+
+
+def collect(
+    out: Path = typer.Option(..., "--out", help="Dataset folder (LeRobot v3.0 layout)."),
+    episodes: int = typer.Option(..., "--episodes", min=1, help="Number of grasp executions."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the episodes' randomisation."),
+    objects: Path = typer.Option(None, "--objects", help=OBJECTS_HELP),
+    workers: int = typer.Option(1, "--workers", min=1, help="Parallel worker processes (or Ray CPUs)."),
+    backend: str = typer.Option("local", "--backend", help="local (processes) or ray."),
+    address: str = typer.Option(None, "--address", help="Ray cluster address; default starts one on loopback."),
+    resume: bool = typer.Option(False, "--resume", help="Continue an interrupted collection in --out."),
+    fps: int = typer.Option(100, "--fps", help="Rate of the data groups (Hz); divides the 500 Hz physics."),
+    primitive_mix: str = typer.Option("rule", "--primitive-mix",
+                                      help="rule: the paper's width/thickness rule; all: every primitive."),
+) -> None:
+    """Collect physics-labelled grasp executions into a LeRobot v3.0 dataset (resumable)."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from graspprim.dataset.cli import print_summary, summarize
+    from graspprim.sim_collect.collect.first_hold_plot import plot_first_hold
+    from graspprim.sim_collect.collect.loop import CollectConfig
+    from graspprim.sim_collect.collect.loop import collect as run_collect
+
+    cfg = CollectConfig(out=out, episodes=episodes, seed=seed, objects=objects, workers=workers, backend=backend,
+                        address=address, resume=resume, fps=fps, primitive_mix=primitive_mix)
+    columns = (TextColumn("collecting"), BarColumn(), MofNCompleteColumn(),
+               TextColumn("{task.fields[rate]:.2f} episodes/s"), TimeRemainingColumn())
+    with Progress(*columns) as progress:
+        task = progress.add_task("collect", total=episodes, rate=0.0)
+        new = [0]
+
+        def start(_planned: int, skipped: int) -> None:
+            progress.advance(task, skipped)
+
+        def advance(_result) -> None:
+            new[0] += 1
+            progress.advance(task)
+            progress.update(task, rate=new[0] / max(progress.tasks[task].elapsed or 0.0, 1e-9))
+
+        run_collect(cfg, on_start=start, on_episode=advance)
+    print_summary(summarize(out))
+    typer.echo(f"wrote {plot_first_hold(out, out / 'first_hold.png', objects)}")

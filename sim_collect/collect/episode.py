@@ -1,0 +1,175 @@
+"""One grasp execution as a data episode: plan, closing rollout, oracle labels, frames.
+
+An episode is fully determined by (catalog object, primitive, seed, episode index): its
+randomisation is drawn from ``SeedSequence([seed, index])``, so any worker on any backend
+produces the same bytes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from graspprim.dataset.schema import GEOMETRY_KEYS
+from graspprim.sim_collect.collect.oracle import FrameLabels, label_execution
+from graspprim.sim_collect.collect.rule import rule_primitive
+from graspprim.sim_collect.errors import ConfigError
+from graspprim.sim_collect.hand.config import MOTOR_ANGLE_MAX_DEG, HandConfig
+from graspprim.sim_collect.hand.mjcf import HAND_GEOM_GROUP
+from graspprim.sim_collect.world.catalog import ObjectSpec
+from graspprim.sim_collect.world.depth_camera import DepthCameraConfig, capture_point_cloud
+from graspprim.sim_collect.world.env import GraspEnv, Observation, Randomization
+from graspprim.sim_collect.world.primitives import PRIMITIVES
+from graspprim.sim_collect.world.scene import FIXTURE_GEOM_GROUP
+
+PRIMITIVE_MIXES = ("rule", "all")
+
+
+@dataclass(frozen=True)
+class EpisodePlan:
+    """What one episode executes.
+
+    Attributes:
+        index: episode index in the dataset (0-based, dense).
+        object_name: catalog object.
+        primitive: grasp primitive to execute.
+        seed: the collection's seed (the draw uses ``SeedSequence([seed, index])``).
+    """
+
+    index: int
+    object_name: str
+    primitive: str
+    seed: int
+
+    @property
+    def task(self) -> str:
+        """LeRobot task string, e.g. ``grasp paper_cup_70 with wrapping``."""
+        return f"grasp {self.object_name} with {self.primitive}"
+
+
+def plan_episodes(objects: list[ObjectSpec], n_episodes: int, seed: int, mix: str = "rule",
+                  hand: HandConfig | None = None) -> list[EpisodePlan]:
+    """Cycle through the catalog: each object with its rule primitive (``rule``) or with each
+    primitive in turn (``all``, for primitive-choice labels)."""
+    if mix not in PRIMITIVE_MIXES:
+        raise ConfigError(f"primitive_mix must be one of {list(PRIMITIVE_MIXES)}, got {mix!r}")
+    if n_episodes < 1:
+        raise ConfigError(f"episodes must be >= 1, got {n_episodes}")
+    if mix == "rule":
+        cycle = [(o.name, rule_primitive(o, hand)) for o in objects]
+    else:
+        cycle = [(o.name, p) for o in objects for p in PRIMITIVES]
+    return [EpisodePlan(i, *cycle[i % len(cycle)], seed) for i in range(n_episodes)]
+
+
+@dataclass
+class EpisodeResult:
+    """Frames, labels and metadata of one executed episode.
+
+    Attributes:
+        plan: what was executed.
+        frames: feature name -> array with one row per frame (``graspprim.dataset.schema``).
+        labels: the oracle's labels.
+        meta: JSON-serialisable episode metadata (object, category, primitive, seed, draw, and the
+            grasp-selection ``geometry`` of the episode's simulated depth view).
+        rollout_steps: physics steps of the approach and the closing rollout.
+        wall_s: wall time of the whole episode (s).
+        physics_s: wall time spent inside ``mj_step`` (s).
+    """
+
+    plan: EpisodePlan
+    frames: dict[str, np.ndarray]
+    labels: FrameLabels
+    meta: dict
+    rollout_steps: int
+    wall_s: float
+    physics_s: float
+
+
+def _frame_columns(obs: list[Observation], labels: FrameLabels) -> dict[str, np.ndarray]:
+    """The dataset's per-frame features (LeRobot's bookkeeping columns are the writer's job)."""
+    state = np.array([[o.M, *o.T, *o.P, o.A_deg] for o in obs], dtype=np.float32)
+    return {
+        "observation.state": state,
+        "observation.angle_bin": np.array([[o.A_bin] for o in obs], dtype=np.int64),
+        "label.stop": labels.stop[:, None],
+        "label.outcome": labels.outcome[:, None],
+        "privileged.squeeze_force_n": np.array([[o.squeeze_force_n] for o in obs], dtype=np.float32),
+        "privileged.deform_rate": np.array([[o.deform_rate] for o in obs], dtype=np.float32),
+        "privileged.object_pos_world": np.array([o.object_pos_world for o in obs], dtype=np.float32),
+        "privileged.touch_n": np.array([o.touch_n for o in obs], dtype=np.float32),
+        "privileged.vacuum_kpa": np.array([o.vacuum_kpa for o in obs], dtype=np.float32),
+        "privileged.trial_slip_m": labels.trial_slip_m[:, None],
+    }
+
+
+# The camera skips the hand's and the stand's geom groups: the view is of the object alone on the table, as
+# the paper's selection starts from the segmented object.
+CAMERA = DepthCameraConfig(geomgroup=tuple(0 if g in (HAND_GEOM_GROUP, FIXTURE_GEOM_GROUP) else 1 for g in range(6)))
+
+
+def view_geometry(env: GraspEnv, rng: np.random.Generator) -> dict[str, float]:
+    """Grasp-selection features of the best candidate in a simulated depth view of the object.
+
+    Returns the paper's descriptors (width, thickness, smoothness s, curvature c, relative
+    position h) of the top-ranked candidate and the object's height from its bounding box, in SI
+    units. Values the view cannot give (no candidate, or a non-finite descriptor) are left out,
+    which the dataset stores as missing.
+    """
+    from graspprim.features.errors import FeaturesError
+    from graspprim.features.selection import select_grasps
+
+    mujoco.mj_forward(env.model, env.data)
+    try:
+        result = select_grasps(capture_point_cloud(env.model, env.data, CAMERA, rng))
+    except FeaturesError:
+        result = None
+    best = result.best if result is not None else None
+    if best is None:
+        return {}
+    values = {"width": best.width, "thickness": best.thickness, "smoothness": best.smoothness,
+              "curvature": best.curvature, "relative_position": best.relative_position,
+              "height": float(result.frame.extents[2])}
+    return {k: float(v) for k, v in values.items() if k in GEOMETRY_KEYS and math.isfinite(v)}
+
+
+def run_episode(plan: EpisodePlan, spec: ObjectSpec, hand: HandConfig | None = None, fps: float = 100.0,
+                exhaustive_oracle: bool = False) -> EpisodeResult:
+    """Execute ``plan``: approach, close at a steady rate to 180 deg logging every frame, label.
+
+    Args:
+        plan: the episode.
+        spec: its catalog object.
+        hand: hand parameters.
+        fps: logging (and control) rate (Hz).
+        exhaustive_oracle: run a trial at every frame (slow; for checking the search).
+    """
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(np.random.SeedSequence([plan.seed, plan.index]))
+    draw = Randomization.draw(rng)
+    env = GraspEnv(spec, plan.primitive, hand=hand, randomization=draw, frame_rate_hz=fps)
+    geometry = view_geometry(env, rng)
+    obs = [env.reset()]
+    snaps = [env.save_state()]
+    rate = env.hand.motor_speed_deg_s * env.frame_dt
+    cmd = 0.0
+    while cmd < MOTOR_ANGLE_MAX_DEG:
+        cmd = min(MOTOR_ANGLE_MAX_DEG, cmd + rate)
+        obs.append(env.step(cmd))
+        snaps.append(env.save_state())
+    rollout_steps = round(env.data.time / env.model.opt.timestep)
+    in_contact = np.array([o.squeeze_force_n > 0 for o in obs])
+    bins = np.array([o.A_bin for o in obs])
+    labels = label_execution(env, snaps, bins, in_contact, exhaustive=exhaustive_oracle)
+    meta = {
+        "episode_index": plan.index, "object": spec.name, "category": spec.category, "primitive": plan.primitive,
+        "seed": plan.seed, "draw": dataclasses.asdict(draw), "fps": fps,
+        "geometry": geometry,
+    }
+    return EpisodeResult(plan, _frame_columns(obs, labels), labels, meta, rollout_steps,
+                         time.perf_counter() - t0, env.physics_s)

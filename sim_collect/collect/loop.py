@@ -1,0 +1,187 @@
+"""The collection loop: object catalog -> physics-labelled LeRobot v3.0 dataset.
+
+Episodes are planned up front (:func:`plan_episodes`), executed by local worker processes or Ray
+tasks, and handed to a single :class:`~graspprim.dataset.writer.DatasetWriter` in the driver,
+which makes each one durable as it arrives and rewrites the consolidated LeRobot files every few
+episodes. Every episode is a pure function of (catalog, seed, index), so the bytes on disk do not
+depend on the worker count, the backend or on interruptions: ``--resume`` runs only the
+episodes that are not yet durable.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from graspprim.dataset.schema import EpisodeRecord
+from graspprim.sim_collect.collect.episode import EpisodePlan, EpisodeResult, plan_episodes, run_episode
+from graspprim.sim_collect.errors import ConfigError
+from graspprim.sim_collect.world.catalog import ObjectSpec, find_object, load_catalog
+
+BACKENDS = ("local", "ray")
+RUN_FILE = "graspprim_collect.json"
+
+
+@dataclass(frozen=True)
+class CollectConfig:
+    """A collection run.
+
+    Attributes:
+        out: dataset folder.
+        episodes: number of grasp executions.
+        seed: seed of every episode's randomisation.
+        objects: catalog file; ``None`` for the shipped default catalog.
+        workers: parallel worker processes (or Ray CPUs for a local Ray cluster).
+        backend: ``local`` (processes) or ``ray``.
+        address: Ray cluster address (``None`` starts a local cluster on loopback).
+        resume: continue an interrupted run in ``out``.
+        fps: frame rate of the data groups (Hz).
+        primitive_mix: ``rule`` (the paper's width/thickness rule) or ``all`` (every primitive).
+        consolidate_every: rewrite the LeRobot files after this many new episodes.
+    """
+
+    out: Path
+    episodes: int
+    seed: int = 0
+    objects: Path | None = None
+    workers: int = 1
+    backend: str = "local"
+    address: str | None = None
+    resume: bool = False
+    fps: int = 100
+    primitive_mix: str = "rule"
+    consolidate_every: int = 25
+
+    def __post_init__(self) -> None:
+        if self.backend not in BACKENDS:
+            raise ConfigError(f"backend must be one of {list(BACKENDS)}, got {self.backend!r}")
+        if self.workers < 1:
+            raise ConfigError(f"workers must be >= 1, got {self.workers}")
+        if self.episodes < 1:
+            raise ConfigError(f"episodes must be >= 1, got {self.episodes}")
+        if 500 % self.fps:
+            raise ConfigError(f"fps must divide the 500 Hz physics rate (e.g. 50, 100, 250), got {self.fps}")
+
+    def identity(self) -> dict:
+        """What must match for ``--resume`` to continue the same dataset."""
+        return {"episodes": self.episodes, "seed": self.seed, "fps": self.fps, "primitive_mix": self.primitive_mix,
+                "objects": str(self.objects) if self.objects else "default"}
+
+
+@dataclass
+class CollectStats:
+    """What a run did (the summary and the benchmarks read it)."""
+
+    planned: int = 0
+    skipped: int = 0
+    results: list[EpisodeResult] = field(default_factory=list)
+
+
+def _run_one(args: tuple[EpisodePlan, ObjectSpec, int]) -> EpisodeResult:
+    plan, spec, fps = args
+    return run_episode(plan, spec, fps=float(fps))
+
+
+def _iter_local(jobs: list[tuple], workers: int) -> Iterator[EpisodeResult]:
+    if workers == 1:
+        yield from map(_run_one, jobs)
+        return
+    import multiprocessing as mp
+
+    # spawn: MuJoCo and OpenMP state are not fork-safe; each worker imports the package afresh.
+    with mp.get_context("spawn").Pool(workers, maxtasksperchild=200) as pool:
+        yield from pool.imap_unordered(_run_one, jobs, chunksize=1)
+
+
+def _iter_ray(jobs: list[tuple], workers: int, address: str | None) -> Iterator[EpisodeResult]:
+    try:
+        import ray
+    except ImportError as exc:
+        raise ConfigError("the ray backend needs the optional extra: pip install 'graspprim[ray]'") from exc
+    os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # keep a local cluster on loopback
+    started = not ray.is_initialized()
+    if started:
+        if address:
+            ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(num_cpus=workers, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False)
+    try:
+        remote = ray.remote(num_cpus=1)(_run_one)
+        pending = [remote.remote(job) for job in jobs]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(done[0])
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _check_run_file(cfg: CollectConfig) -> None:
+    path = cfg.out / RUN_FILE
+    if path.exists():
+        previous = json.loads(path.read_text())
+        if not cfg.resume:
+            raise ConfigError(f"{cfg.out} already holds a collection; pass --resume to continue it or choose "
+                              "another --out")
+        if previous != cfg.identity():
+            diff = {k: (previous.get(k), v) for k, v in cfg.identity().items() if previous.get(k) != v}
+            raise ConfigError(f"--resume with different settings than the run in {cfg.out}: {diff} (was, now)")
+    else:
+        if cfg.out.exists() and any(cfg.out.iterdir()) and not cfg.resume:
+            raise ConfigError(f"{cfg.out} exists and is not empty; choose an empty --out")
+        cfg.out.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(cfg.identity(), sort_keys=True, indent=2))
+        os.replace(tmp, path)
+
+
+def collect(cfg: CollectConfig, on_start: Callable[[int, int], None] | None = None,
+            on_episode: Callable[[EpisodeResult], None] | None = None) -> CollectStats:
+    """Run (or resume) a collection and return what was run.
+
+    Args:
+        cfg: the run.
+        on_start: called once with (planned episodes, episodes already on disk).
+        on_episode: called with each finished episode, after it is durable.
+    """
+    from graspprim.dataset.writer import DatasetWriter
+
+    objects = load_catalog(cfg.objects)
+    plans = plan_episodes(objects, cfg.episodes, cfg.seed, cfg.primitive_mix)
+    _check_run_file(cfg)
+    writer = DatasetWriter(cfg.out, fps=cfg.fps)
+    done = writer.completed_episodes()
+    todo = [p for p in plans if p.index not in done]
+    stats = CollectStats(planned=len(plans), skipped=len(plans) - len(todo))
+    if on_start is not None:
+        on_start(stats.planned, stats.skipped)
+    jobs = [(p, find_object(objects, p.object_name), cfg.fps) for p in todo]
+    if cfg.workers > 1:
+        # Longest jobs first: a flexcomp cup costs ~13 rigid executions (4.3x vs 56x real time), and one left
+        # for last idles the other workers. Order of execution does not change the bytes (written by index).
+        jobs.sort(key=lambda job: not job[1].soft)
+    if cfg.backend == "ray":
+        results = _iter_ray(jobs, cfg.workers, cfg.address)
+    else:
+        results = _iter_local(jobs, cfg.workers)
+    since = 0
+    for result in results:
+        writer.add_episode(to_record(result))
+        stats.results.append(result)
+        since += 1
+        if since >= cfg.consolidate_every:
+            writer.consolidate()
+            since = 0
+        if on_episode is not None:
+            on_episode(result)
+    writer.consolidate()
+    return stats
+
+
+def to_record(result: EpisodeResult) -> EpisodeRecord:
+    """The dataset writer's record of an executed episode."""
+    return EpisodeRecord(episode_index=result.plan.index, task=result.plan.task, frames=result.frames,
+                         meta=result.meta)

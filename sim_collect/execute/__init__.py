@@ -1,0 +1,9 @@
+"""Closed-loop evaluation: stop policies (:mod:`.policies`: learned models in process or over the service, and
+baselines), trials that see, close, stop, lift and score (:mod:`.executor`), the primitive from the trial's
+depth view (:mod:`.grasp_view`), the paper's cup experiment (:mod:`.cup_experiment`), the run's summary
+(:mod:`.summary`), report (:mod:`.report`) and rendered frames (:mod:`.grasp_frames`), and ``graspprim
+execute`` (:mod:`.cli`).
+
+May import: everything upstream -- the world, collection (the same lift-and-hold scoring as the labels),
+datasets, models and the service. Nothing imports from here but the top-level CLI and demo.
+"""

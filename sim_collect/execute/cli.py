@@ -1,0 +1,164 @@
+"""``graspprim execute``: compare stop policies in closed loop on the same simulated trials.
+
+Two experiments: ``objects`` (every object of the catalog, plus an unseen catalog for the generalisation
+split) and ``cups`` (paper 004's paper cups of 4-10 cm, 10 trials each, deform rate per diameter as Fig. 7).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from functools import partial
+from importlib import resources
+from pathlib import Path
+
+import typer
+
+DEFAULT_POLICIES = ["oracle", "fixed-angle", "first-contact", "never"]
+#: ``--experiment`` values.
+EXPERIMENTS = ("objects", "cups")
+#: Catalogs shipped in ``graspprim.sim_collect.objects`` that ``--objects`` / ``--unseen-objects`` take by name.
+SHIPPED_CATALOGS = ("default", "unseen")
+DEFAULT_TRIALS = {"objects": 3, "cups": 10}
+
+
+def resolve_catalog(value: Path | None) -> Path | None:
+    """A catalog path, with a shipped catalog's bare name (``default``, ``unseen``) resolved to its file."""
+    if value is None or Path(value).exists() or str(value) not in SHIPPED_CATALOGS:
+        return value
+    return Path(str(resources.files("graspprim.sim_collect.objects").joinpath(f"{value}.yaml")))
+
+
+def _select_objects(experiment: str, objects: Path | None, unseen_objects: Path | None, only: list[str]):
+    """The seen and unseen objects of the run (``--object`` filters both; ``cups`` keeps soft cups only)."""
+    from graspprim.sim_collect.errors import ConfigError
+    from graspprim.sim_collect.execute.cup_experiment import cup_objects
+    from graspprim.sim_collect.world.catalog import find_object, load_catalog
+
+    if experiment not in EXPERIMENTS:
+        raise ConfigError(f"--experiment must be one of {list(EXPERIMENTS)}, got {experiment!r}")
+    catalog = load_catalog(resolve_catalog(objects))
+    seen = cup_objects(catalog) if experiment == "cups" else catalog
+    unseen = load_catalog(resolve_catalog(unseen_objects)) if unseen_objects is not None else []
+    if experiment == "cups":
+        unseen = [o for o in unseen if o.soft]
+    if only:
+        names = {o.name for o in seen + unseen}
+        missing = [n for n in only if n not in names]
+        if missing:
+            find_object(seen + unseen, missing[0])  # raises the catalog's error naming the object
+        seen = [o for o in seen if o.name in only]
+        unseen = [o for o in unseen if o.name in only]
+    clash = sorted({o.name for o in seen} & {o.name for o in unseen})
+    if clash:
+        raise ConfigError(f"--unseen-objects: {clash} are also in the seen catalog")
+    return seen, unseen
+
+
+def _print_table(summary: dict, out: Path) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"closed-loop execution ({out / 'summary.json'})")
+    for col in ("policy", "n", "success", "slip", "drop", "crush", "unseen success", "stop angle", "time to grasp"):
+        table.add_column(col, justify="left" if col == "policy" else "right")
+    for name, p in summary["policies"].items():
+        unseen = f"{p['unseen']['success_rate']:.2f}" if p["unseen"] else "-"
+        table.add_row(name, str(p["n_trials"]), *(f"{p[k]:.2f}" for k in ("success_rate", "slip_rate", "drop_rate",
+                                                                          "crush_rate")),
+                      unseen, f"{p['mean_stop_angle_deg']:.1f}", f"{p['mean_time_to_grasp_s']:.2f} s")
+    Console().print(table)
+    if summary["cups"] is not None:
+        cups = Table(title="paper cups: deform rate mean +- std (crushed / trials)")
+        names = list(summary["cups"]["policies"])
+        cups.add_column("cup")
+        for name in names:
+            cups.add_column(name, justify="right")
+        first = summary["cups"]["policies"][names[0]]["rows"]
+        for i, r in enumerate(first):
+            cells = [summary["cups"]["policies"][n]["rows"][i] for n in names]
+            cups.add_row(r["object"], *(f"{c['deform_rate_mean']:.3f} +- {c['deform_rate_std']:.3f} "
+                                        f"({c['n_crush']}/{c['n_trials']})" for c in cells))
+        Console().print(cups)
+
+
+def execute(
+    models: Path = typer.Option(None, "--models", help="Folder of artifact folders, for model:<name> policies."),
+    service: str = typer.Option(None, "--service", help="Base URL of a running `graspprim serve`: the grasp is "
+                                "asked of its POST /v1/grasp, service:<name> policies stream over /v1/stop/stream."),
+    objects: Path = typer.Option(None, "--objects", help="Object catalog YAML of the seen objects, or `default` "
+                                 "(the shipped catalog, also the default)."),
+    unseen_objects: Path = typer.Option(None, "--unseen-objects", help="Catalog of objects the models were not "
+                                        "trained on (the unseen split), or `unseen` for the shipped one."),
+    experiment: str = typer.Option("objects", "--experiment", help="objects: every catalog object; cups: paper "
+                                   "004's paper cups paper_cup_40 ... paper_cup_100 (plus unseen soft cups), deform "
+                                   "rate per diameter as Fig. 7."),
+    only: list[str] = typer.Option([], "--object", help="Execute only these objects (repeatable)."),
+    trials: int = typer.Option(None, min=1, help="Trials per object, the same draws for every policy "
+                               "(default 3; 10 with --experiment cups)."),
+    seed: int = typer.Option(0, help="Seed of the trials' randomisation."),
+    out: Path = typer.Option(Path("execution"), "--out", help="Output folder (summary.json, outcomes.png, "
+                             "cups_deform.png, frames/, report.html)."),
+    policy: list[str] = typer.Option(DEFAULT_POLICIES, "--policy", help="model:<name>, fixed-angle, "
+                                     "first-contact, oracle, never or service:<name> (repeatable)."),
+    grasp: str = typer.Option("view", "--grasp", help="Where the primitive comes from: view (the best candidate "
+                              "of the trial's simulated depth view; the rule when it has none) or rule (the "
+                              "width/thickness rule on the catalog sizes)."),
+    primitive: str = typer.Option(None, help="Execute this primitive on every object (overrides --grasp)."),
+    dataset: Path = typer.Option(None, "--dataset", help="Collected dataset the fixed-angle baseline is tuned on."),
+    frames: int = typer.Option(6, "--frames", min=0, help="Objects whose trial 0 is rendered (stop and end of "
+                               "hold) with the best non-oracle policy; 0: none."),
+    api_key_env: str = typer.Option(None, "--api-key-env", help="Environment variable holding the service's "
+                                    "API key (sent as X-API-Key)."),
+    workers: int = typer.Option(1, "--workers", min=1, help="Processes executing objects in parallel (same "
+                                "trials and results as one)."),
+    json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON instead of a table."),
+) -> None:
+    """Closed-loop execution: see, close until each policy says stop, lift 10 cm, hold 2 s, score; same trials.
+
+    Outcomes: success (held, not crushed), slip (lifted, then moved > 5 mm in the grip), drop (not lifted),
+    crush. Writes summary.json, outcomes.png, cups_deform.png (when cups ran), frames/*.png and report.html.
+    """
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from graspprim.sim_collect.errors import ConfigError
+    from graspprim.sim_collect.execute.executor import run_execution
+    from graspprim.sim_collect.execute.grasp_frames import best_policy, render_grasp_frames
+    from graspprim.sim_collect.execute.policies import FixedAnglePolicy, make_policies, make_policy
+    from graspprim.sim_collect.execute.report import write_report
+
+    seen, unseen = _select_objects(experiment, objects, unseen_objects, only)
+    trials = trials or DEFAULT_TRIALS[experiment]
+    api_key = None
+    if api_key_env:
+        api_key = os.environ.get(api_key_env)
+        if not api_key:
+            raise ConfigError(f"--api-key-env {api_key_env}: the environment variable is unset or empty")
+    policies = [make_policy(p, models=models, dataset=dataset, service=service, api_key=api_key) for p in policy]
+    fixed = next((p.table for p in policies if isinstance(p, FixedAnglePolicy)), None)  # tuned once, here
+    factory = partial(make_policies, tuple(policy), models=models, fixed_angle_table=fixed, service=service,
+                      api_key=api_key)
+    total = (len(seen) + len(unseen)) * trials * len(policies)
+    console = Console(stderr=True)
+    with Progress(TextColumn("[bold]execute"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  TextColumn("{task.description}"), console=console, disable=json_out) as bar:
+        task = bar.add_task("", total=total)
+
+        def tick(row) -> None:
+            bar.update(task, advance=1, description=f"{row.policy} {row.object}#{row.trial}: {row.outcome}")
+
+        summary = run_execution(seen, trials, seed, policies, unseen=unseen or None, primitive=primitive,
+                                grasp=grasp, service=service, api_key=api_key, progress=tick, workers=workers,
+                                policy_factory=factory)
+    summary["config"]["experiment"] = experiment
+    rendered = []
+    if frames:
+        best = best_policy(summary)
+        rendered = render_grasp_frames(summary, seen + unseen, next(p for p in policies if p.name == best),
+                                       out / "frames", max_objects=frames)
+    write_report(summary, out, rendered)
+    if json_out:
+        typer.echo(json.dumps(summary, indent=2))
+        return
+    _print_table(summary, out)

@@ -1,0 +1,309 @@
+"""Closed-loop grasp execution: see the object, close frame by frame, let a policy say stop, lift, hold, score.
+
+One *trial* is (object, trial number): its randomisation (object pose error, friction, mass, switch
+thresholds, suction time constants) is drawn from ``SeedSequence([seed, object_index, trial])`` and its depth
+view's noise from ``SeedSequence([seed, object_index, trial, 1])``, so every policy of a run sees the same
+physical trials and the same grasp. Per trial the primitive comes from the simulated depth view of the placed
+object (:mod:`graspprim.sim_collect.execute.grasp_view`; ``grasp="view"``, falling back to the rule when the view
+gives no candidate) or from paper 004's width/thickness rule (``grasp="rule"``,
+:func:`~graspprim.sim_collect.collect.rule.rule_primitive`). The hand approaches the primitive's pre-grasp pose
+(``plan_grasp``), then closes at the motor's speed one 10 ms frame at a time, asking the policy on every
+frame's group {M, T, P, A}; it stops at the first yes or at full closure (180 deg) and scores the stop with
+:func:`~graspprim.sim_collect.collect.holding.try_hold` (lift 10 cm, hold 2 s), see :func:`classify_outcome`.
+Policies run in process or, as ``service:<name>``, over a running service's WebSocket ``/v1/stop/stream``.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from graspprim.sim_collect.collect.holding import OUTCOME_CRUSH, OUTCOME_HOLD, HoldResult, HoldTrial, try_hold
+from graspprim.sim_collect.collect.rule import rule_primitive
+from graspprim.sim_collect.errors import ConfigError
+from graspprim.sim_collect.execute.cup_experiment import cup_block
+from graspprim.sim_collect.execute.grasp_view import GRASP_SOURCES, ViewGrasp, choose_grasp, view_cloud
+from graspprim.sim_collect.execute.policies import Policy
+from graspprim.sim_collect.execute.summary import OUTCOMES, RATE_KEYS, policy_block
+from graspprim.sim_collect.hand.config import MOTOR_ANGLE_MAX_DEG, HandConfig
+from graspprim.sim_collect.world.catalog import ObjectSpec
+from graspprim.sim_collect.world.env import GraspEnv, Randomization
+
+__all__ = ["EXECUTION_TRIAL", "OUTCOMES", "RATE_KEYS", "TrialResult", "classify_outcome", "run_execution",
+           "run_trial", "trial_draw", "trial_view"]
+
+#: The lift-and-hold every trial is scored with.
+EXECUTION_TRIAL = HoldTrial(hold_s=2.0)
+#: Called with the trial's environment at ``"stop"`` (before the lift) and ``"hold"`` (after the hold).
+FrameHook = Callable[[GraspEnv, str], None]
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """One policy's execution of one trial.
+
+    Attributes:
+        policy: policy name.
+        object: catalog object.
+        category: its category.
+        split: ``seen`` (the training catalog) or ``unseen``.
+        trial: trial number for this object.
+        primitive: the primitive executed.
+        rule_primitive: paper 004's width/thickness rule's primitive for the object.
+        grasp_source: ``view``, ``rule`` or ``fixed`` (one primitive for every object).
+        view_primitive: the depth view's best candidate's primitive (``None``: no view taken or no candidate).
+        view_matches_rule: ``view_primitive == rule_primitive`` (``None`` without a view primitive).
+        view_points: points in the depth view (0 without a view).
+        view_candidate: the view's best candidate as ``/v1/grasp`` returns it (m), or ``None``.
+        view_centre_error_m: its horizontal distance from the true object centre (m), or ``None``.
+        outcome: ``success``, ``drop``, ``slip`` or ``crush`` (:func:`classify_outcome`).
+        stopped_by_policy: False when closing reached 180 deg without a stop.
+        stop_angle_deg: motor angle at the stop (deg).
+        stop_bin: its 5-degree bin.
+        frames_to_stop: closing frames before the stop.
+        time_to_grasp_s: simulated closing time from the pre-grasp pose to the stop (s).
+        slip_m, lifted_m, max_squeeze_n: from the lift-and-hold (m, m, N).
+        deform_rate: peak rim deform rate during the lift-and-hold for soft cups, else ``None``.
+    """
+
+    policy: str
+    object: str
+    category: str
+    split: str
+    trial: int
+    primitive: str
+    rule_primitive: str
+    grasp_source: str
+    view_primitive: str | None
+    view_matches_rule: bool | None
+    view_points: int
+    view_candidate: dict | None
+    view_centre_error_m: float | None
+    outcome: str
+    stopped_by_policy: bool
+    stop_angle_deg: float
+    stop_bin: int
+    frames_to_stop: int
+    time_to_grasp_s: float
+    slip_m: float
+    lifted_m: float
+    max_squeeze_n: float
+    deform_rate: float | None
+
+
+def trial_draw(seed: int, object_index: int, trial: int) -> Randomization:
+    """The randomisation of trial ``trial`` of object ``object_index`` (the same for every policy)."""
+    return Randomization.draw(np.random.default_rng(np.random.SeedSequence([seed, object_index, trial])))
+
+
+def trial_view(spec: ObjectSpec, draw: Randomization, seed: int, object_index: int, trial: int,
+               hand: HandConfig | None = None, service: str | None = None,
+               api_key: str | None = None) -> ViewGrasp:
+    """The grasp chosen from the depth view of trial ``trial`` of object ``object_index``.
+
+    Args:
+        spec: the object, placed with ``draw``'s pose error (the hand is invisible to the camera).
+        draw: the trial's randomisation.
+        seed, object_index, trial: seed the view's noise (``SeedSequence([seed, object_index, trial, 1])``).
+        hand: hand parameters (the candidates' width limit and primitive thresholds come from the service's or
+            the default hand).
+        service: base URL of a running service to ask ``POST /v1/grasp``; ``None``: in process.
+        api_key: the service's API key.
+    """
+    env = GraspEnv(spec, rule_primitive(spec, hand), hand=hand, randomization=draw)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, object_index, trial, 1]))
+    return choose_grasp(view_cloud(env, rng), env.probe.object_position()[:2], service=service, api_key=api_key)
+
+
+def classify_outcome(result: HoldResult, hold: HoldTrial) -> str:
+    """``success`` (held, not crushed), ``crush``, ``slip`` or ``drop`` of one lift-and-hold.
+
+    A trial that fails by moving more than ``hold.slip_tol_m`` relative to the fingertips is a ``slip`` when
+    the object had been lifted at least half the lift height (``result.lifted_m >= hold.lift_m / 2``): it was
+    raised and then slid in (or out of) the grip. Otherwise it is a ``drop``: it stayed on (or fell back to)
+    the table.
+    """
+    if result.outcome == OUTCOME_HOLD:
+        return "success"
+    if result.outcome == OUTCOME_CRUSH:
+        return "crush"
+    return "slip" if result.lifted_m >= hold.lift_m / 2 else "drop"
+
+
+def run_trial(spec: ObjectSpec, policy: Policy, draw: Randomization, primitive: str | None = None,
+              hand: HandConfig | None = None, hold: HoldTrial = EXECUTION_TRIAL, trial: int = 0,
+              split: str = "seen", view: ViewGrasp | None = None, grasp_source: str | None = None,
+              on_frame: FrameHook | None = None) -> TrialResult:
+    """Approach, close until ``policy`` says stop (or 180 deg), lift, hold and score one trial.
+
+    Args:
+        spec: the object.
+        policy: decides the stop on every frame.
+        draw: the trial's randomisation.
+        primitive: the primitive to execute; ``None`` executes the rule's.
+        hand: hand parameters.
+        hold: the lift-and-hold that scores the stop.
+        trial, split: recorded in the row.
+        view: the trial's depth-view grasp, recorded in the row.
+        grasp_source: where ``primitive`` came from (default ``rule`` or ``fixed`` as ``primitive`` is given).
+        on_frame: called at the stop and at the end of the hold (e.g. to render frames).
+    """
+    rule = rule_primitive(spec, hand)
+    source = grasp_source or ("fixed" if primitive else "rule")
+    primitive = primitive or rule
+    env = GraspEnv(spec, primitive, hand=hand, randomization=draw)
+    obs = env.reset()
+    t0 = obs.time_s
+    policy.reset(env)
+    rate = env.hand.motor_speed_deg_s * env.frame_dt
+    cmd, frames, stopped = 0.0, 0, False
+    try:
+        while True:
+            if policy.decide(obs):
+                stopped = True
+                break
+            if cmd >= MOTOR_ANGLE_MAX_DEG:
+                break
+            cmd = min(MOTOR_ANGLE_MAX_DEG, cmd + rate)
+            obs = env.step(cmd)
+            frames += 1
+    finally:
+        policy.close()
+    if on_frame is not None:
+        on_frame(env, "stop")
+    result = try_hold(env, hold)
+    if on_frame is not None:
+        on_frame(env, "hold")
+    view_row = (view or ViewGrasp(None, 0, None, None)).to_row()
+    matches = None if view_row["view_primitive"] is None else view_row["view_primitive"] == rule
+    return TrialResult(
+        policy=policy.name, object=spec.name, category=spec.category, split=split, trial=trial, primitive=primitive,
+        rule_primitive=rule, grasp_source=source, **view_row, view_matches_rule=matches,
+        outcome=classify_outcome(result, hold), stopped_by_policy=stopped, stop_angle_deg=float(obs.A_deg),
+        stop_bin=int(obs.A_bin), frames_to_stop=frames, time_to_grasp_s=float(obs.time_s - t0),
+        slip_m=float(result.slip_m), lifted_m=float(result.lifted_m), max_squeeze_n=float(result.max_squeeze_n),
+        deform_rate=float(result.max_deform_rate) if spec.soft else None)
+
+
+@dataclass(frozen=True)
+class _ObjectJob:
+    """Every trial of one object under every policy: the unit of work of a run (and of a worker process)."""
+
+    trials: int
+    seed: int
+    primitive: str | None
+    grasp: str
+    hand: HandConfig | None
+    hold: HoldTrial
+    service: str | None
+    api_key: str | None
+
+    def run(self, k: int, spec: ObjectSpec, split: str, policies: Sequence[Policy],
+            progress: Callable[[TrialResult], None] | None = None) -> list[TrialResult]:
+        rows = []
+        for j in range(self.trials):
+            draw = trial_draw(self.seed, k, j)
+            view, chosen, source = None, self.primitive, "fixed" if self.primitive else self.grasp
+            if self.primitive is None and self.grasp == "view":
+                view = trial_view(spec, draw, self.seed, k, j, hand=self.hand, service=self.service,
+                                  api_key=self.api_key)
+                chosen = view.primitive  # None (no candidate): the rule's
+                source = "view" if chosen else "rule"
+            for policy in policies:
+                rows.append(run_trial(spec, policy, draw, primitive=chosen, hand=self.hand, hold=self.hold, trial=j,
+                                      split=split, view=view, grasp_source=source))
+                if progress is not None:
+                    progress(rows[-1])
+        return rows
+
+
+_WORKER_POLICIES: list[Policy] = []
+
+
+def _init_worker(policy_factory: Callable[[], list[Policy]]) -> None:
+    _WORKER_POLICIES[:] = policy_factory()
+
+
+def _run_in_worker(job: _ObjectJob, k: int, spec: ObjectSpec, split: str):
+    rows = job.run(k, spec, split, _WORKER_POLICIES)
+    return rows, {p.name: p.describe() for p in _WORKER_POLICIES}
+
+
+def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policies: Sequence[Policy],
+                  unseen: Sequence[ObjectSpec] | None = None, primitive: str | None = None,
+                  grasp: str = "view", hand: HandConfig | None = None, hold: HoldTrial = EXECUTION_TRIAL,
+                  service: str | None = None, api_key: str | None = None,
+                  progress: Callable[[TrialResult], None] | None = None, workers: int = 1,
+                  policy_factory: Callable[[], list[Policy]] | None = None) -> dict[str, Any]:
+    """Run every policy on the same trials and summarise.
+
+    Args:
+        objects: the seen objects (the training catalog).
+        trials: trials per object.
+        seed: the run's seed (trial draws use ``SeedSequence([seed, object_index, trial])``, indices over
+            ``objects`` then ``unseen``).
+        policies: the policies (distinct names).
+        unseen: objects the models were not trained on (reported as the ``unseen`` split).
+        primitive: execute this primitive on every object (overrides ``grasp``).
+        grasp: ``view`` (the depth view's best candidate's primitive) or ``rule`` (the width/thickness rule).
+        service: base URL of a running service: the view's grasp is asked of its ``POST /v1/grasp``.
+        api_key: the service's API key.
+        progress: called after each policy's trial (with ``workers > 1``: as each object's trials complete).
+        workers: processes executing objects in parallel (the rows and the summary are the same as with one).
+        policy_factory: picklable zero-argument callable building the same policies in each worker process
+            (needed with ``workers > 1``; ``policies`` then only name them).
+
+    Returns:
+        ``{"config", "policies", "trials", "cups"}``: ``policies[name]`` has ``success_rate``, ``drop_rate``,
+        ``crush_rate``, ``slip_rate`` (and means of stop angle, frames, time to grasp, cup deform rate, the
+        view/rule primitive agreement), ``per_object`` rows, and ``seen``/``unseen`` blocks (``unseen`` is
+        ``None`` without unseen objects); ``cups`` is the paper-cup block of
+        :func:`~graspprim.sim_collect.execute.cup_experiment.cup_block` (``None`` without soft cups).
+    """
+    if trials < 1:
+        raise ConfigError(f"trials must be >= 1, got {trials}")
+    if grasp not in GRASP_SOURCES:
+        raise ConfigError(f"grasp must be one of {list(GRASP_SOURCES)}, got {grasp!r}")
+    if not policies:
+        raise ConfigError("at least one policy is needed")
+    names = [p.name for p in policies]
+    if len(set(names)) != len(names):
+        raise ConfigError(f"policy names must be distinct, got {names}")
+    entries = [(o, "seen") for o in objects] + [(o, "unseen") for o in (unseen or [])]
+    if not entries:
+        raise ConfigError("no objects to execute")
+    job = _ObjectJob(trials=trials, seed=seed, primitive=primitive, grasp=grasp, hand=hand, hold=hold,
+                     service=service, api_key=api_key)
+    per_entry: list[list[TrialResult]] = [[] for _ in entries]
+    described = {p.name: p.describe() for p in policies}
+    if workers <= 1:
+        for k, (spec, split) in enumerate(entries):
+            per_entry[k] = job.run(k, spec, split, policies, progress)
+        described = {p.name: p.describe() for p in policies}
+    else:
+        if policy_factory is None:
+            raise ConfigError("workers > 1 needs a policy_factory (each worker process builds its own policies)")
+        ctx = multiprocessing.get_context("spawn")  # MuJoCo and torch state must not be forked
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
+                                 initargs=(policy_factory,)) as pool:
+            futures = {pool.submit(_run_in_worker, job, k, spec, split): k for k, (spec, split) in enumerate(entries)}
+            for future in as_completed(futures):
+                per_entry[futures[future]], worker_described = future.result()
+                described.update(worker_described)
+                for row in per_entry[futures[future]]:
+                    if progress is not None:
+                        progress(row)
+    rows = [row for entry_rows in per_entry for row in entry_rows]
+    summary_policies = {p.name: policy_block(described[p.name], [r for r in rows if r.policy == p.name],
+                                              entries, bool(unseen)) for p in policies}
+    config = {"seed": seed, "trials_per_object": trials, "hold": asdict(hold), "grasp": grasp,
+              "primitive": primitive or grasp, "objects": [o.name for o in objects],
+              "unseen_objects": [o.name for o in (unseen or [])], "policies": names}
+    trial_rows = [asdict(r) for r in rows]
+    return {"config": config, "policies": summary_policies, "trials": trial_rows,
+            "cups": cup_block(trial_rows, [spec for spec, _ in entries], names)}

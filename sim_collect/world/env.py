@@ -1,0 +1,296 @@
+"""GraspEnv: one grasp execution of the soft hand on one object, in MuJoCo.
+
+Lifecycle in the spirit of robosuite: the model is built and compiled once per (hand, object,
+primitive, randomisation); :meth:`GraspEnv.reset` puts the hand at its pre-grasp standoff and
+runs the approach; :meth:`GraspEnv.step` holds a motor command for one control frame (default
+100 Hz) and returns the paper's data group {M, T, P, A, A_bin} with privileged ground truth.
+:meth:`save_state` / :meth:`restore_state` make branching rollouts cheap (``mj_getState``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from graspprim.sim_collect.errors import ConfigError, SimulationError
+from graspprim.sim_collect.hand.config import MOTOR_ANGLE_MAX_DEG, N_PADS, PAD_NAMES, HandConfig, angle_bin
+from graspprim.sim_collect.hand.mjcf import HAND_HOME
+from graspprim.sim_collect.world.catalog import ObjectSpec
+from graspprim.sim_collect.world.primitives import GraspPose, check_primitive, plan_grasp
+from graspprim.sim_collect.world.probes import ContactProbe
+from graspprim.sim_collect.world.scene import SceneOptions, scene_xml
+from graspprim.sim_collect.world.sensors import SensorConfig, SuctionCups, draw_switch_thresholds
+
+_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+@dataclass(frozen=True)
+class Randomization:
+    """One execution's draw of the things a real setup does not control.
+
+    Attributes:
+        object_offset_xy: object position error around the planned grasp (m), shape (2,).
+        object_yaw_deg: object yaw error (deg).
+        friction_scale: multiplier of the object's friction.
+        mass_scale: multiplier of the object's mass.
+        switch_thresholds_n: operating force of each tactile switch (N), shape (8,).
+        suction_tau_scale: multiplier of the suction time constants.
+    """
+
+    object_offset_xy: tuple[float, float] = (0.0, 0.0)
+    object_yaw_deg: float = 0.0
+    friction_scale: float = 1.0
+    mass_scale: float = 1.0
+    switch_thresholds_n: tuple[float, ...] = (2.55,) * N_PADS
+    suction_tau_scale: float = 1.0
+
+    @classmethod
+    def draw(cls, rng: np.random.Generator, pos_err: float = 0.005, yaw_err_deg: float = 5.0,
+             friction_rel: float = 0.2, mass_rel: float = 0.1, sensors: SensorConfig | None = None,
+             tau_rel: float = 0.25) -> Randomization:
+        """Uniform draws within +-the given bounds (defaults: the collection issue's)."""
+        sensors = sensors or SensorConfig()
+        return cls(
+            object_offset_xy=tuple(float(v) for v in rng.uniform(-pos_err, pos_err, size=2)),
+            object_yaw_deg=float(rng.uniform(-yaw_err_deg, yaw_err_deg)),
+            friction_scale=float(rng.uniform(1 - friction_rel, 1 + friction_rel)),
+            mass_scale=float(rng.uniform(1 - mass_rel, 1 + mass_rel)),
+            switch_thresholds_n=tuple(float(v) for v in draw_switch_thresholds(sensors, rng)),
+            suction_tau_scale=float(rng.uniform(1 - tau_rel, 1 + tau_rel)),
+        )
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """A saved branch point of a :class:`GraspEnv` (see :meth:`GraspEnv.save_state`).
+
+    Attributes:
+        state: MuJoCo's full integration state (``mjSTATE_INTEGRATION``).
+        vacuum_kpa: the 8 cups' vacuum (kPa).
+        wrist_target: wrist servo targets (x, y, z in m relative to the home pose, yaw in rad).
+        motor_cmd_deg: drive motor command (deg).
+    """
+
+    state: np.ndarray
+    vacuum_kpa: np.ndarray
+    wrist_target: np.ndarray
+    motor_cmd_deg: float
+
+
+@dataclass(slots=True)
+class Observation:
+    """One sampling moment: the paper's data group and privileged ground truth.
+
+    Attributes:
+        M: grasp primitive code (1 fingertip, 2 palm, 3 wrapping).
+        T: tactile switch bits, shape (8,), uint8.
+        P: suction pressure bits, shape (8,), uint8.
+        A_deg: drive motor angle (deg).
+        A_bin: floor(A / 5), 0..35.
+        time_s: simulated time (s).
+        object_pos_world: object centre (m), shape (3,). Privileged.
+        squeeze_force_n: half the summed normal force of hand-object contacts (N). Privileged.
+        deform_rate: rim long/short axis ratio for soft cups, 1.0 for rigid objects. Privileged.
+        touch_n: raw touch-sensor forces (N), shape (8,). Privileged.
+        vacuum_kpa: raw cup vacuum levels (kPa), shape (8,). Privileged.
+    """
+
+    M: int
+    T: np.ndarray
+    P: np.ndarray
+    A_deg: float
+    A_bin: int
+    time_s: float
+    object_pos_world: np.ndarray
+    squeeze_force_n: float
+    deform_rate: float
+    touch_n: np.ndarray = field(repr=False)
+    vacuum_kpa: np.ndarray = field(repr=False)
+
+
+class GraspEnv:
+    """The hand, one object, one primitive, one seed.
+
+    Args:
+        spec: the object.
+        primitive: ``fingertip``, ``palm`` or ``wrapping``.
+        hand: hand parameters.
+        randomization: the execution's draw; ``None`` draws one from ``seed``.
+        seed: seeds the randomisation draw.
+        frame_rate_hz: control and logging rate (Hz); must divide the physics rate.
+        timestep: physics step (s).
+        suction: enable the suction cups (the vacuum pump).
+        sensors: sensor model parameters.
+    """
+
+    def __init__(self, spec: ObjectSpec, primitive: str, hand: HandConfig | None = None,
+                 randomization: Randomization | None = None, seed: int = 0, frame_rate_hz: float = 100.0,
+                 timestep: float = 0.002, suction: bool = True, sensors: SensorConfig | None = None) -> None:
+        self.spec = spec
+        self.primitive = check_primitive(primitive)
+        self.hand = hand or HandConfig()
+        self.sensor_cfg = sensors or SensorConfig()
+        self.seed = seed
+        self.rand = randomization or Randomization.draw(np.random.default_rng(seed), sensors=self.sensor_cfg)
+        substeps = round(1.0 / (frame_rate_hz * timestep))
+        if substeps < 1 or abs(substeps * timestep * frame_rate_hz - 1.0) > 1e-9:
+            raise ConfigError(f"frame_rate_hz={frame_rate_hz} must divide the physics rate {1 / timestep:g} Hz")
+        self.substeps = substeps
+        self.frame_dt = substeps * timestep
+        self.suction = suction
+        self.pose: GraspPose = plan_grasp(spec, primitive, self.hand)
+        self._code = self.pose.code
+        self.options = SceneOptions(
+            timestep=timestep, friction_scale=self.rand.friction_scale, mass_scale=self.rand.mass_scale,
+            object_xy=self.rand.object_offset_xy, object_yaw_deg=self.rand.object_yaw_deg,
+            approach=self.pose.approach)
+        self.model = mujoco.MjModel.from_xml_string(scene_xml(spec, self.hand, self.options))
+        self.data = mujoco.MjData(self.model)
+        self.probe = ContactProbe(self.model, self.data)
+        self._thresholds = np.asarray(self.rand.switch_thresholds_n)
+        self._cups = SuctionCups(self.sensor_cfg, self.rand.suction_tau_scale)
+        m = self.model
+        self._act_wrist = np.array([m.actuator(n).id for n in ("wrist_x", "wrist_y", "wrist_z", "wrist_yaw")])
+        self._act_motor = m.actuator("motor").id
+        suction0 = m.actuator(f"suction_{PAD_NAMES[0]}").id  # declared back to back in hand_actuators_xml
+        self._act_suction = slice(suction0, suction0 + N_PADS)
+        touch0 = m.sensor_adr[m.sensor(f"touch_{PAD_NAMES[0]}").id]  # the 8 touch sensors are contiguous
+        self._touch = slice(touch0, touch0 + N_PADS)
+        self._motor_qadr = m.jnt_qposadr[m.joint("motor").id]
+        wrist_qadr = [m.jnt_qposadr[m.joint(n).id] for n in ("wrist_x", "wrist_y", "wrist_z", "wrist_yaw")]
+        self._wrist_qadr = np.array(wrist_qadr)
+        self._motor_cmd_deg = 0.0
+        self._wrist_target = np.zeros(4)
+        self._state_size = mujoco.mj_stateSize(m, _STATE_SPEC)
+        self.physics_s = 0.0  # wall time spent inside mj_step (benchmarks compare against it)
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    def reset(self, approach_time_s: float = 0.3, settle_time_s: float = 0.1) -> Observation:
+        """Place the hand at the standoff, move it to the pre-grasp pose and return the first group."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        self._cups = SuctionCups(self.sensor_cfg, self.rand.suction_tau_scale)
+        start = self.pose.standoff_pos_world()
+        self._set_wrist(start, self.pose.yaw_rad)
+        d.qpos[self._wrist_qadr] = self._wrist_target
+        self._motor_cmd_deg = 0.0
+        d.ctrl[self._act_motor] = 0.0
+        mujoco.mj_forward(m, d)
+        self.run(settle_time_s)
+        n = max(1, round(approach_time_s / self.frame_dt))
+        for k in range(1, n + 1):
+            self._set_wrist(start + (self.pose.palm_pos_world - start) * k / n, self.pose.yaw_rad)
+            self._frame()
+        self.run(settle_time_s)
+        return self.observe()
+
+    def step(self, motor_command_deg: float) -> Observation:
+        """Command the drive motor to ``motor_command_deg`` (0..180) for one frame; return the group."""
+        if not 0.0 <= motor_command_deg <= MOTOR_ANGLE_MAX_DEG:
+            raise ConfigError(f"motor_command_deg must be in [0, 180], got {motor_command_deg!r}")
+        self._motor_cmd_deg = motor_command_deg
+        self.data.ctrl[self._act_motor] = math.radians(motor_command_deg)
+        self._frame()
+        return self.observe()
+
+    def close_to(self, target_deg: float) -> list[Observation]:
+        """Close at the hand's steady motor speed until the command reaches ``target_deg``.
+
+        Returns:
+            The data group of every frame on the way (one per frame).
+        """
+        rate = self.hand.motor_speed_deg_s * self.frame_dt
+        out = []
+        while self._motor_cmd_deg < target_deg - 1e-9:
+            out.append(self.step(min(target_deg, self._motor_cmd_deg + rate)))
+        return out
+
+    def run(self, duration_s: float, on_frame: Callable[[], None] | None = None) -> None:
+        """Advance ``duration_s`` with the current commands (whole frames), calling ``on_frame`` after each."""
+        for _ in range(max(0, round(duration_s / self.frame_dt))):
+            self._frame()
+            if on_frame is not None:
+                on_frame()
+
+    def lift(self, height_m: float = 0.10, duration_s: float = 0.5,
+             on_frame: Callable[[], None] | None = None) -> None:
+        """Raise the wrist by ``height_m`` along world z over ``duration_s``, motor held."""
+        start = self._wrist_target.copy()
+        n = max(1, round(duration_s / self.frame_dt))
+        for k in range(1, n + 1):
+            self._wrist_target[2] = start[2] + height_m * k / n
+            self.data.ctrl[self._act_wrist] = self._wrist_target
+            self._frame()
+            if on_frame is not None:
+                on_frame()
+
+    # -- branching ---------------------------------------------------------------------------
+    def save_state(self) -> Snapshot:
+        """Snapshot of the physics (``mj_getState``, ~2 us), the suction state and the commands."""
+        state = np.empty(self._state_size)
+        mujoco.mj_getState(self.model, self.data, state, _STATE_SPEC)
+        return Snapshot(state, self._cups.vacuum_kpa, self._wrist_target.copy(), self._motor_cmd_deg)
+
+    def restore_state(self, snap: Snapshot) -> None:
+        """Return to a :meth:`save_state` snapshot.
+
+        The simulation continues bit for bit as it did from the snapshot; derived quantities
+        (contacts, sensors) are recomputed by ``mj_forward`` so that :meth:`observe` is valid.
+        """
+        mujoco.mj_setState(self.model, self.data, snap.state, _STATE_SPEC)
+        mujoco.mj_forward(self.model, self.data)
+        self._cups.set_vacuum(snap.vacuum_kpa)
+        self._wrist_target[:] = snap.wrist_target
+        self._motor_cmd_deg = snap.motor_cmd_deg
+
+    # -- observation -------------------------------------------------------------------------
+    def observe(self) -> Observation:
+        """The current data group and ground truth (no physics is advanced)."""
+        d = self.data
+        touch = d.sensordata[self._touch].copy()
+        # The encoder reads 0..180 deg; the servo can overshoot its limits by a hair.
+        a_deg = min(max(math.degrees(d.qpos[self._motor_qadr]), 0.0), MOTOR_ANGLE_MAX_DEG)
+        return Observation(
+            M=self._code,
+            T=(touch >= self._thresholds).view(np.uint8),
+            P=self._cups.bits(),
+            A_deg=a_deg,
+            A_bin=angle_bin(a_deg),
+            time_s=float(d.time),
+            object_pos_world=self.probe.object_position(),
+            squeeze_force_n=self.probe.squeeze_force(),
+            deform_rate=self.probe.deform_rate(),
+            touch_n=touch,
+            vacuum_kpa=self._cups.vacuum_kpa,
+        )
+
+    @property
+    def motor_angle_deg(self) -> float:
+        """Measured drive motor angle A (deg)."""
+        return math.degrees(self.data.qpos[self._motor_qadr])
+
+    # -- internals ---------------------------------------------------------------------------
+    def _set_wrist(self, palm_pos_world: np.ndarray, yaw_rad: float) -> None:
+        self._wrist_target[:3] = np.asarray(palm_pos_world) - np.asarray(HAND_HOME)
+        self._wrist_target[3] = yaw_rad
+        self.data.ctrl[self._act_wrist] = self._wrist_target
+
+    def _frame(self) -> None:
+        """Physics for one control frame, then the suction model (its lag is far slower than a frame)."""
+        m, d = self.model, self.data
+        t_sim = d.time
+        t0 = time.perf_counter()
+        mujoco.mj_step(m, d, nstep=self.substeps)
+        self.physics_s += time.perf_counter() - t0
+        if d.time < t_sim:  # MuJoCo resets the data when it meets a bad acceleration
+            raise SimulationError(f"{self.spec.name}: simulation unstable at t={t_sim:.3f} s (MuJoCo reset it)")
+        cups = self._cups
+        was_idle = cups.idle
+        cups.update(self.probe.covered_pads(self.sensor_cfg), self.frame_dt, enabled=self.suction)
+        if not (was_idle and cups.idle):
+            d.ctrl[self._act_suction] = cups.suction_level()
