@@ -3,6 +3,12 @@
 Schema (ARCHITECTURE.md): ``name`` (unique), ``category``, ``shape``, ``size`` (the shape's keys),
 ``mass`` (kg), ``friction`` (sliding mu), ``deformation_force`` (N, null = rigid; paper 004
 Table I) and ``soft`` (simulate as a deformable body).
+
+Mesh objects (``shape: mesh``, ``size: {file, scale}``): ``file`` is an OBJ, STL or PLY file relative to the
+catalog file, ``scale`` one factor or ``[sx, sy, sz]`` from the file's units to metres. Two optional fields
+apply to them only: ``rest`` (``upright``, ``stable`` or ``[rx, ry, rz]`` degrees; see
+:mod:`~graspprim.sim_collect.world.mesh`) and ``collision`` (``auto``, ``hull``, ``vhacd`` or ``coacd``; see
+:mod:`~graspprim.sim_collect.world.decompose`). The mesh is read and checked when the catalog loads.
 """
 
 from __future__ import annotations
@@ -25,7 +31,8 @@ SHAPE_KEYS: dict[str, tuple[str, ...]] = {
     "cup": ("radius_top", "radius_bottom", "height", "wall"),
     "mesh": ("file", "scale"),
 }
-FIELDS = ("name", "category", "shape", "size", "mass", "friction", "deformation_force", "soft")
+FIELDS = ("name", "category", "shape", "size", "mass", "friction", "deformation_force", "soft", "rest", "collision")
+MESH_ONLY_FIELDS = ("rest", "collision")
 REQUIRED = ("name", "category", "shape", "size", "mass", "friction")
 
 
@@ -42,6 +49,10 @@ class ObjectSpec:
         friction: sliding friction coefficient.
         deformation_force: squeeze force (N) beyond which the object is crushed; ``None`` = rigid.
         soft: simulate as a deformable (flexcomp) body instead of a rigid one with a crush threshold.
+        rest: mesh objects: ``upright``, ``stable`` or Euler angles (deg) of the rest pose.
+        collision: mesh objects: the convex decomposition method (``auto``, ``hull``, ``vhacd``, ``coacd``).
+
+    A mesh object's ``size`` holds ``file`` (the absolute path, resolved at load) and ``scale`` (a 3-tuple).
     """
 
     name: str
@@ -52,6 +63,16 @@ class ObjectSpec:
     friction: float
     deformation_force: float | None = None
     soft: bool = False
+    rest: str | tuple[float, float, float] = "upright"
+    collision: str = "auto"
+
+    def prepared_mesh(self):
+        """The mesh in its rest pose (:class:`~graspprim.sim_collect.world.mesh.PreparedMesh`), mesh objects only."""
+        from graspprim.sim_collect.world.mesh import prepare_mesh
+
+        if self.shape != "mesh":
+            raise CatalogError(f"object {self.name!r}: shape {self.shape!r} has no mesh file")
+        return prepare_mesh(self.size["file"], self.size["scale"], self.rest, f"object {self.name!r}")
 
     def extents(self) -> tuple[float, float, float]:
         """Full axis-aligned extents (x, y, z) of the object in its rest pose (m)."""
@@ -69,6 +90,8 @@ class ObjectSpec:
         if self.shape == "cup":
             r = max(s["radius_top"], s["radius_bottom"])
             return (2 * r, 2 * r, s["height"])
+        if self.shape == "mesh":
+            return self.prepared_mesh().extents_m
         raise CatalogError(f"object {self.name!r}: extents of shape {self.shape!r} are unknown")
 
 
@@ -92,11 +115,12 @@ def _check_object(raw: object, index: int, base_dir: Path | None) -> ObjectSpec:
         got = sorted(size) if isinstance(size, dict) else size
         raise CatalogError(f"{label}: field 'size' for shape {shape!r} needs keys "
                            f"{list(SHAPE_KEYS[shape])}, got {got}")
+    if shape != "mesh":
+        extra = [k for k in MESH_ONLY_FIELDS if k in raw]
+        if extra:
+            raise CatalogError(f"{label}: field(s) {extra} apply to shape 'mesh' only, got shape {shape!r}")
     for key, value in size.items():
-        if key == "file":
-            path = Path(value) if base_dir is None else base_dir / value
-            if not path.is_file():
-                raise CatalogError(f"{label}: field 'size.file' {value!r} does not exist")
+        if key in ("file", "scale") and shape == "mesh":
             continue
         if not _positive(value):
             raise CatalogError(f"{label}: field 'size.{key}' must be a positive number, got {value!r}")
@@ -113,10 +137,39 @@ def _check_object(raw: object, index: int, base_dir: Path | None) -> ObjectSpec:
         raise CatalogError(f"{label}: field 'soft' is only supported for shape 'cup', got shape {shape!r}")
     if shape == "cup" and size["wall"] * 2 >= min(size["radius_top"], size["radius_bottom"]):
         raise CatalogError(f"{label}: field 'size.wall' is too thick for the cup's radii")
-    return ObjectSpec(name=raw["name"], category=str(raw["category"]), shape=shape,
-                      size={k: (v if k == "file" else float(v)) for k, v in size.items()},
+    extra = {}
+    if shape == "mesh":
+        size, extra = _check_mesh(raw, label, base_dir)
+    else:
+        size = {k: float(v) for k, v in size.items()}
+    spec = ObjectSpec(name=raw["name"], category=str(raw["category"]), shape=shape, size=size,
                       mass=float(raw["mass"]), friction=float(raw["friction"]),
-                      deformation_force=None if dforce is None else float(dforce), soft=soft)
+                      deformation_force=None if dforce is None else float(dforce), soft=soft, **extra)
+    if shape == "mesh":
+        spec.prepared_mesh()  # read and check the file now: errors name the object and the file
+    return spec
+
+
+def _check_mesh(raw: dict, label: str, base_dir: Path | None) -> tuple[dict, dict]:
+    """The mesh object's resolved ``size`` and its ``rest`` / ``collision`` fields."""
+    from graspprim.sim_collect.world.decompose import METHODS
+    from graspprim.sim_collect.world.mesh import check_rest, check_scale
+
+    value = raw["size"]["file"]
+    if not isinstance(value, str) or not value:
+        raise CatalogError(f"{label}: field 'size.file' must be a file name, got {value!r}")
+    if base_dir is None:
+        base_dir = Path(str(resources.files("graspprim.sim_collect.objects")))
+    path = Path(value).expanduser()
+    path = (path if path.is_absolute() else base_dir / path).resolve()
+    if not path.is_file():
+        raise CatalogError(f"{label}: field 'size.file' {value!r} does not exist (looked for {str(path)!r})")
+    scale = check_scale(label, raw["size"]["scale"])
+    rest = check_rest(label, raw.get("rest", "upright"))
+    collision = raw.get("collision", "auto")
+    if collision not in METHODS:
+        raise CatalogError(f"{label}: field 'collision' is {collision!r}; allowed: {list(METHODS)}")
+    return {"file": str(path), "scale": scale}, {"rest": rest, "collision": collision}
 
 
 def _positive(value: object) -> bool:

@@ -4,6 +4,9 @@ World frame: z up, the table top is the plane z = 0, objects rest on it centred 
 Rigid objects are one free body; paper cups with ``soft: true`` are a flexcomp shell (a
 trilinear deformation field, cheap enough for thousands of executions) whose rim ovalises when
 squeezed. Thin boxes standing on edge sit in a stand (two slotted blocks under their ends).
+Mesh objects carry their mass on the visual mesh (inertia from its volume; the depth camera sees it) and
+collide through their convex parts (:mod:`~graspprim.sim_collect.world.decompose`), invisible geoms in a
+group the camera skips.
 """
 
 from __future__ import annotations
@@ -31,6 +34,10 @@ CAMERA_PROXY_GROUP = 3
 FIXTURE_GEOM_GROUP = 1  # the stand: rendered, but not seen by the depth camera (the object view is segmented)
 CUP_FLEX = "cup"
 STANDING_FLAT_MAX_THICKNESS = 0.04  # m; thinner boxes standing on edge get a stand
+# A mesh object's convex collision parts: in the group the depth camera skips, transparent (MuJoCo does not
+# draw alpha-0 geoms), massless; the visual mesh holds the mass and is what the camera and pictures show.
+COLLISION_PART_GROUP = FIXTURE_GEOM_GROUP
+OBJECT_RGBA = "0.85 0.5 0.2 1"
 
 
 @dataclass(frozen=True)
@@ -86,9 +93,44 @@ def _rigid_geom(spec: ObjectSpec, friction: float, mass: float) -> tuple[str, fl
                 s["radius"])
     if spec.shape == "cup":  # a rigid container: its convex hull, a solid frustum
         return f'<geom type="mesh" mesh="object_mesh" {common}/>', 0.0
-    if spec.shape == "mesh":
-        return f'<geom type="mesh" mesh="object_mesh" {common}/>', 0.0
+    if spec.shape == "mesh":  # the collision parts' lowest point on the table (V-HACD's hulls sit a voxel high)
+        _, parts = _mesh_parts(spec)
+        return _mesh_geoms_xml(spec, friction, mass), -min(float(p[:, 2].min()) for p in parts.parts_m)
     raise ValueError(spec.shape)
+
+
+def _mesh_parts(spec: ObjectSpec):
+    """The prepared mesh of a mesh object and its convex collision parts (decomposed once, then cached)."""
+    from graspprim.sim_collect.world.decompose import convex_parts
+
+    mesh = spec.prepared_mesh()
+    return mesh, convex_parts(mesh, spec.collision, label=f"object {spec.name!r}")
+
+
+def _floats(values: np.ndarray) -> str:
+    return " ".join(f"{v:.6f}" for v in np.asarray(values).ravel())
+
+
+def _mesh_assets_xml(spec: ObjectSpec) -> str:
+    """The visual mesh (vertices and triangles inline, in metres) and one asset per convex part."""
+    mesh, parts = _mesh_parts(spec)
+    inertia = "exact" if mesh.watertight else "convex"  # a mesh with holes has no volume: use its hull's
+    faces = " ".join(map(str, mesh.faces.ravel().tolist()))
+    lines = [f'<mesh name="object_mesh" inertia="{inertia}" vertex="{_floats(mesh.vertices_m)}" face="{faces}"/>']
+    lines += [f'<mesh name="object_part_{k}" inertia="convex" vertex="{_floats(part)}"/>'
+              for k, part in enumerate(parts.parts_m)]
+    return "\n    ".join(lines)
+
+
+def _mesh_geoms_xml(spec: ObjectSpec, friction: float, mass: float) -> str:
+    """The massive visual geom (no contacts) and the massless, invisible convex collision parts."""
+    _, parts = _mesh_parts(spec)
+    lines = [f'<geom name="object_geom" type="mesh" mesh="object_mesh" contype="0" conaffinity="0" '
+             f'mass="{mass:.6f}" rgba="{OBJECT_RGBA}"/>']
+    lines += [f'<geom name="object_part_{k}" type="mesh" mesh="object_part_{k}" group="{COLLISION_PART_GROUP}" '
+              f'friction="{friction:.4f} 0.005 0.0001" mass="0" rgba="0.85 0.5 0.2 0"/>'
+              for k in range(len(parts.parts_m))]
+    return "\n      ".join(lines)
 
 
 def _frustum_vertices(r_bottom: float, r_top: float, height: float, n: int = 24) -> np.ndarray:
@@ -110,8 +152,7 @@ def _assets_xml(spec: ObjectSpec) -> str:
         vtxt = " ".join(f"{v:.5f}" for v in verts.ravel())
         return f'<mesh name="object_mesh" vertex="{vtxt}"/>'
     if spec.shape == "mesh":
-        scale = spec.size["scale"]
-        return f'<mesh name="object_mesh" file="{spec.size["file"]}" scale="{scale} {scale} {scale}"/>'
+        return _mesh_assets_xml(spec)
     return ""
 
 
