@@ -12,6 +12,7 @@ from graspprim.service.handlers import install_handlers
 from graspprim.service.metrics import Metrics
 from graspprim.service.middleware import ServiceMiddleware
 from graspprim.service.model_registry import ModelRegistry
+from graspprim.service.openapi import install_openapi
 
 __all__ = ["create_app"]
 
@@ -41,6 +42,10 @@ def create_app(settings: Settings) -> FastAPI:
     """
     from graspprim.service.routes import grasp, health, models, plan, stop, stream
 
+    if settings.api_key is None and settings.allow_unauthenticated:
+        log.warning("serving on %s without an API key (--allow-unauthenticated): anyone who can reach it may ask for "
+                    "decisions, read the model cards and the metrics; model reload stays loopback-only. Put it "
+                    "behind a TLS reverse proxy and set --api-key-env NAME to serve a network.", settings.host)
     registry = ModelRegistry(settings.models_dir)
     registry.load_all()
     metrics = Metrics()
@@ -56,7 +61,7 @@ def create_app(settings: Settings) -> FastAPI:
     app.state.service = ServiceState(settings=settings, registry=registry, metrics=metrics)
     install_handlers(app)
     app.include_router(health.router)
-    app.include_router(models.router)
+    app.include_router(models.build_router(settings))
     app.include_router(stop.router)
     if settings.enable_naive_route:
         app.include_router(stop.naive_router)
@@ -69,4 +74,5 @@ def create_app(settings: Settings) -> FastAPI:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins, allow_methods=["GET", "POST"],
                            allow_headers=["Content-Type", "X-API-Key"])
     app.add_middleware(ServiceMiddleware, metrics=metrics, max_body_bytes=settings.max_body_bytes)
+    install_openapi(app, settings)
     return app

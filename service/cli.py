@@ -4,13 +4,16 @@ Examples::
 
     graspprim serve --models artifacts/                       # every artifact folder below artifacts/
     graspprim serve --models artifacts/dt --port 8001         # one artifact folder
-    GRASPPRIM_KEY=s3cret graspprim serve --models artifacts/ --api-key-env GRASPPRIM_KEY
+    GRASPPRIM_KEY=s3cret graspprim serve --models artifacts/ --api-key-env GRASPPRIM_KEY --host 0.0.0.0
 
-It listens on 127.0.0.1 unless ``--host`` says otherwise; uvicorn runs with uvloop, httptools (HTTP) and the
-sans-I/O websockets protocol (WebSocket) without per-message deflate (compressing 100-byte decisions costs CPU
-and buys nothing), one worker (the models live in that process). ``--realtime-priority N`` runs the event loop
-under ``SCHED_FIFO`` (as a robot cell runs its 1 kHz control loop), so busy normal tasks on the same cores do
-not delay a stream's reply; worker threads (planners, forests) stay normal tasks.
+It listens on 127.0.0.1 unless ``--host`` says otherwise. A bind beyond loopback needs an API key
+(``--api-key-env NAME``), or ``--allow-unauthenticated``, which logs a warning at start; without a key, model
+reload answers loopback clients only. The service speaks plain HTTP: put TLS in front (a reverse proxy).
+uvicorn runs with uvloop, httptools (HTTP) and the sans-I/O websockets protocol (WebSocket) without
+per-message deflate (compressing 100-byte decisions costs CPU and buys nothing), one worker (the models live
+in that process). ``--realtime-priority N`` runs the event loop under ``SCHED_FIFO`` (as a robot cell runs its
+1 kHz control loop), so busy normal tasks on the same cores do not delay a stream's reply; worker threads
+(planners, forests) stay normal tasks.
 """
 
 from __future__ import annotations
@@ -44,11 +47,16 @@ def set_realtime(priority: int) -> bool:
 
 def serve(
     models: Path = typer.Option(..., "--models", help="Folder of artifact folders (or one artifact folder)."),
-    host: str = typer.Option("127.0.0.1", "--host", help="Bind address (loopback by default)."),
+    host: str = typer.Option("127.0.0.1", "--host", help="Bind address (loopback by default). Beyond loopback "
+                                                           "(0.0.0.0, a LAN address) needs --api-key-env NAME or "
+                                                           "--allow-unauthenticated."),
     port: int = typer.Option(8000, "--port", help="TCP port."),
     api_key_env: str | None = typer.Option(None, "--api-key-env",
                                            help="Name of an environment variable holding the API key that guards "
-                                                "model reloads."),
+                                                "model reloads (header X-API-Key)."),
+    allow_unauthenticated: bool = typer.Option(
+        False, "--allow-unauthenticated",
+        help="Allow a bind beyond loopback without an API key (logs a warning; reload stays loopback-only)."),
     cors_origin: list[str] = typer.Option([], "--cors-origin", help="Allow this CORS origin (repeatable)."),
     log_level: str = typer.Option("warning", "--log-level", help="uvicorn log level."),
     access_log: bool = typer.Option(False, "--access-log/--no-access-log", help="uvicorn access log."),
@@ -60,6 +68,7 @@ def serve(
 ) -> None:
     """Serve stop decisions, grasp selection and the planners over HTTP and WebSocket."""
     import uvicorn
+    from pydantic import ValidationError
 
     from graspprim.service.app import create_app
     from graspprim.service.config import Settings
@@ -73,9 +82,12 @@ def serve(
         if not api_key:
             raise ConfigError(f"--api-key-env {api_key_env}: the environment variable is unset or empty")
     try:
-        settings = Settings(models_dir=models, host=host, port=port, api_key=api_key, cors_origins=cors_origin)
-    except ValueError as exc:
-        raise ConfigError(f"invalid settings: {exc}") from exc
+        settings = Settings(models_dir=models, host=host, port=port, api_key=api_key, cors_origins=cors_origin,
+                            allow_unauthenticated=allow_unauthenticated)
+    except ValidationError as exc:
+        reasons = "; ".join(": ".join([*map(str, e["loc"]), e["msg"].removeprefix("Value error, ")])
+                            for e in exc.errors(include_url=False))
+        raise ConfigError(f"invalid settings: {reasons}") from None
     app = create_app(settings)
     # Everything loaded so far (sklearn, torch, the models) lives for the whole process: move it out of the
     # collector's generations so a full collection never walks it in the middle of a 1 kHz stream.
@@ -90,8 +102,15 @@ def serve(
 
 
 def main() -> None:
-    """``python -m graspprim.service.cli --models DIR`` (before ``graspprim serve`` is registered)."""
-    typer.run(serve)
+    """``python -m graspprim.service.cli --models DIR``: as ``graspprim serve`` (a refused configuration is one
+    line on stderr and exit code 2)."""
+    from graspprim.errors import GraspPrimError
+
+    try:
+        typer.run(serve)
+    except GraspPrimError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise SystemExit(2) from None
 
 
 if __name__ == "__main__":

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from graspprim.errors import GraspPrimError
 
-__all__ = ["BadInputError", "ConfigError", "ModelNotFoundError", "PayloadTooLargeError", "ServiceError",
-           "UnauthorizedError", "WrongTaskError"]
+__all__ = ["BadInputError", "ConfigError", "ForbiddenError", "ModelNotFoundError", "PayloadTooLargeError",
+           "ServiceError", "UnauthorizedError", "WrongTaskError"]
 
 
 class ServiceError(GraspPrimError):
@@ -40,14 +40,21 @@ class ModelNotFoundError(ServiceError):
     status_code = 404
 
 
-class WrongTaskError(BadInputError):
-    """The chosen model has another task (e.g. ``primitive`` where a ``stop`` model is needed) (422)."""
+class WrongTaskError(ModelNotFoundError):
+    """The chosen model has another task (e.g. ``primitive`` where a ``stop`` model is needed): there is no stop
+    model of that name (404, as for an unknown name: the query is well-formed, the resource is absent)."""
 
 
 class UnauthorizedError(ServiceError):
     """Missing or wrong API key on a guarded route (401)."""
 
     status_code = 401
+
+
+class ForbiddenError(ServiceError):
+    """A guarded route called from another host while the service has no API key (403)."""
+
+    status_code = 403
 
 
 class PayloadTooLargeError(ServiceError):

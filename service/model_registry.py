@@ -106,8 +106,10 @@ class ModelRegistry:
                                          "query.model")
         model = self.get(name, "query.model")
         if model.task not in DECISION_TASKS:
-            raise WrongTaskError(f"model {name!r} has task {model.task!r}; the stop routes need a model with task "
-                                 f"{' or '.join(map(repr, DECISION_TASKS))}", "query.model")
+            stop_names = sorted(n for n, m in self._models.items() if m.task in DECISION_TASKS)
+            raise WrongTaskError(f"no stop model named {name!r}: it has task {model.task!r}, the stop routes need "
+                                 f"task {' or '.join(map(repr, DECISION_TASKS))}; stop models: {stop_names}",
+                                 "query.model")
         return model
 
     # -- reload ----------------------------------------------------------------------------------------------

@@ -6,32 +6,39 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from graspprim.service.json_types import Bit, StrictBool, finite_float, json_int
+
 __all__ = ["Candidate", "ErrorResponse", "Group", "GraspResponse", "Health", "ModelList", "ModelSummary",
            "PlanResponse", "PlannerList", "ReloadResponse", "StopBatchRequest", "StopBatchResponse", "StreamMessage",
            "StopDecision", "GROUP_EXAMPLE", "error_responses"]
 
-Bit = Annotated[int, Field(ge=0, le=1, strict=True)]
 Bits = Annotated[list[Bit], Field(min_length=8, max_length=8)]
 GROUP_EXAMPLE = {"mode": 2, "tactile": [1, 1, 0, 0, 1, 0, 0, 0], "pressure": [1, 1, 1, 0, 0, 0, 0, 0],
                  "angle_deg": 62.5}
 
 
 class Group(BaseModel):
-    """One data group {M, T, P, A} at a sampling moment."""
+    """One data group {M, T, P, A} at a sampling moment.
 
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [GROUP_EXAMPLE]})
+    Strict (``strict=True`` plus the :mod:`graspprim.service.json_types` types): a boolean, a string, null or a
+    list in a numeric field is a 422 naming the field, also for numeric fields added later. Integers accept
+    ``2.0`` as ``2`` (JSON Schema counts it as an integer); bits are 0 or 1 (``0.0`` / ``1.0`` accepted).
+    """
 
-    mode: Annotated[int, Field(ge=1, le=3, strict=True)] | Literal["fingertip", "palm", "wrapping"] = Field(
+    model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra={"examples": [GROUP_EXAMPLE]})
+
+    mode: json_int(1, 3) | Literal["fingertip", "palm", "wrapping"] = Field(
         description="Grasp primitive: 1 fingertip, 2 palm, 3 wrapping (or the name).")
-    tactile: Bits = Field(description="8 tactile switches, 0/1.")
-    pressure: Bits = Field(description="8 suction-cup pressure switches (1 = vacuum past -40 kPa), 0/1.")
-    angle_deg: float = Field(ge=0.0, le=180.0, allow_inf_nan=False, description="Drive-motor angle, degrees.")
+    tactile: Bits = Field(description="8 tactile switches, each 0 or 1 (0.0 / 1.0 accepted; booleans refused).")
+    pressure: Bits = Field(description="8 suction-cup pressure switches (1 = vacuum past -40 kPa), each 0 or 1 "
+                                       "(0.0 / 1.0 accepted; booleans refused).")
+    angle_deg: finite_float(ge=0.0, le=180.0) = Field(description="Drive-motor angle, degrees (a JSON number).")
 
 
 class StreamMessage(Group):
     """One WebSocket message: a group plus an optional ``seq`` echoed in the reply."""
 
-    seq: Annotated[int, Field(strict=True)] | Annotated[str, Field(max_length=64)] | None = Field(
+    seq: json_int() | Annotated[str, Field(max_length=64)] | None = Field(
         None, description="Echoed in the reply, to match replies to messages.")
 
 
@@ -50,11 +57,12 @@ class StopDecision(BaseModel):
 class StopBatchRequest(BaseModel):
     """Many groups at once."""
 
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
+    model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra={"examples": [
         {"groups": [GROUP_EXAMPLE, {**GROUP_EXAMPLE, "angle_deg": 67.0}], "sequence": True}]})
 
-    groups: list[Group] = Field(min_length=1, max_length=10_000)
-    sequence: bool = Field(False, description="Treat the groups as consecutive groups of one execution, so "
+    groups: list[Group] = Field(min_length=1, max_length=10_000, description=(
+        "At most `max_batch` groups (10 000 by default; the schema served shows the configured limit)."))
+    sequence: StrictBool = Field(False, description="Treat the groups as consecutive groups of one execution, so "
                                               "models with history see the earlier ones; else independent.")
 
 
@@ -143,7 +151,9 @@ class GraspResponse(BaseModel):
 
     n_points: int
     primitive: str | None = Field(description="Primitive of the best candidate (null when none is feasible).")
-    candidates: list[Candidate] = Field(description="Feasible candidates, best first.")
+    candidates: list[Candidate] = Field(description="Feasible candidates, best first (empty when none).")
+    reason: str | None = Field(None, description="Why no candidate could be computed from this cloud (too few "
+                                                 "object points after segmentation, degenerate geometry), else null.")
 
 
 class PlanResponse(BaseModel):
@@ -165,8 +175,10 @@ class PlannerList(BaseModel):
     planners: list[dict[str, str]]
 
 
-_ERROR_TEXT = {400: "Malformed request", 401: "Missing or wrong API key", 404: "Unknown model or route",
-               413: "Body or point cloud above the configured limit", 422: "A field failed validation"}
+_ERROR_TEXT = {400: "Malformed body (not parsable as the declared content type, e.g. invalid UTF-8)",
+               401: "Missing or wrong API key", 403: "Reload from another host while no API key is configured",
+               404: "Unknown model or route", 413: "Request body above the configured `max_body_bytes`",
+               422: "A field failed validation (types, ranges, lengths and the configured limits)"}
 
 
 def error_responses(*codes: int) -> dict[int | str, dict[str, Any]]:

@@ -20,21 +20,25 @@ import anyio
 import numpy as np
 from fastapi import APIRouter, Request
 
+from graspprim.features.config import MIN_POINTS
 from graspprim.service.deps import StateDep
-from graspprim.service.errors import BadInputError, PayloadTooLargeError
+from graspprim.service.errors import BadInputError
 from graspprim.service.schemas import GraspResponse, error_responses
 
-__all__ = ["router", "finite_or_none"]
+__all__ = ["MIN_POINTS", "router", "finite_or_none"]
 
 log = logging.getLogger(__name__)
 router = APIRouter(prefix="/v1", tags=["grasp"])
 _UPLOAD_SUFFIXES = (".ply", ".pcd", ".npy")
 _POINT = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
+#: ``maxItems`` of ``points`` is the configured ``max_points``, set by :mod:`graspprim.service.openapi`.
+_POINTS = {"type": "array", "items": _POINT, "minItems": MIN_POINTS,
+           "description": f"At least {MIN_POINTS} points (metres, world frame, z up), at most `max_points`."}
 _BOX = [[x * 0.01, y * 0.01, z * 0.01] for x in range(-2, 3) for y in range(-1, 2) for z in range(0, 5)]
 _OPENAPI_BODY = {"requestBody": {"required": True, "content": {
     "application/json": {"schema": {"type": "object", "required": ["points"], "additionalProperties": False,
-                                    "properties": {"points": {"type": "array", "items": _POINT}}},
-                         "example": {"points": _BOX[:4]}},
+                                    "properties": {"points": _POINTS}},
+                         "example": {"points": _BOX[:MIN_POINTS]}},
     "application/octet-stream": {"schema": {"type": "string", "format": "binary"},
                                  "description": "Little-endian float32 x, y, z triples."},
     "multipart/form-data": {"schema": {"type": "object", "required": ["cloud"],
@@ -59,7 +63,13 @@ def finite_or_none(value: Any) -> Any:
 
 def _check_count(n: int, limit: int, field: str) -> None:
     if n > limit:
-        raise PayloadTooLargeError(f"point cloud has {n} points; the limit is {limit}", field)
+        raise BadInputError(f"point cloud has {n} points; the limit is {limit}", field)
+
+
+def _check_min(points: np.ndarray, field: str) -> np.ndarray:
+    if len(points) < MIN_POINTS:
+        raise BadInputError(f"point cloud has {len(points)} points, fewer than the minimum of {MIN_POINTS}", field)
+    return points
 
 
 def _points_from_json(body: bytes, limit: int) -> np.ndarray:
@@ -84,7 +94,7 @@ def _points_from_json(body: bytes, limit: int) -> np.ndarray:
                 or not all(type(v) in (int, float) and math.isfinite(v) for v in p)):
             raise BadInputError(f"points[{i}] must be [x, y, z] with 3 finite numbers, got {p!r}"[:200],
                                 f"{field}.{i}")
-    return np.asarray(data, dtype=np.float64).reshape(-1, 3)
+    return _check_min(np.asarray(data, dtype=np.float64).reshape(-1, 3), field)
 
 
 def _points_from_binary(body: bytes, limit: int) -> np.ndarray:
@@ -95,7 +105,7 @@ def _points_from_binary(body: bytes, limit: int) -> np.ndarray:
     pts = np.frombuffer(body, dtype="<f4").astype(np.float64).reshape(-1, 3)
     if not np.isfinite(pts).all():
         raise BadInputError("binary point cloud holds NaN or infinite coordinates", "body")
-    return pts
+    return _check_min(pts, "body")
 
 
 async def _points_from_upload(request: Request, limit: int) -> np.ndarray:
@@ -123,22 +133,26 @@ async def _points_from_upload(request: Request, limit: int) -> np.ndarray:
         except CloudError as exc:
             raise BadInputError(str(exc).replace(str(path), filename), "body.cloud") from None
     _check_count(len(pts), limit, "body.cloud")
-    return pts
+    return _check_min(pts, "body.cloud")
+
+
+def _no_grasp(points: np.ndarray, reason: str) -> dict:
+    return {"n_points": int(len(points)), "primitive": None, "candidates": [], "reason": reason}
 
 
 def _select(points: np.ndarray) -> dict:
     from graspprim.features.errors import FeaturesError
     from graspprim.features.selection import select_grasps
 
+    # A well-formed cloud from which no grasp follows (the object cluster too small after segmentation, all
+    # points on a line, ...) is an answer, not a client error: 200 with no candidates and the reason.
     try:
         result = select_grasps(points)
     except FeaturesError as exc:
-        raise BadInputError(str(exc), "body") from None
+        return _no_grasp(points, str(exc))
     except (ValueError, ArithmeticError, IndexError, np.linalg.LinAlgError, RuntimeError) as exc:
-        # Degenerate clouds (all points on a line, ...) can break the geometry: the input is the cause.
         log.info("grasp selection failed on a %d-point cloud: %s", len(points), exc)
-        raise BadInputError(f"no grasp could be computed from this cloud ({type(exc).__name__}: {exc})"[:500],
-                            "body") from None
+        return _no_grasp(points, f"no grasp could be computed from this cloud ({type(exc).__name__}: {exc})"[:500])
     out = finite_or_none(result.to_json_dict())
     best = out["candidates"][0] if out["candidates"] else None
     return {"n_points": int(len(points)), "primitive": best["primitive"] if best else None,
@@ -146,7 +160,7 @@ def _select(points: np.ndarray) -> dict:
 
 
 @router.post("/grasp", response_model=GraspResponse, summary="Ranked grasp candidates from a point cloud",
-             openapi_extra=_OPENAPI_BODY, responses=error_responses(413, 422))
+             openapi_extra=_OPENAPI_BODY, responses=error_responses(400, 413, 422))
 async def grasp(request: Request, state: StateDep) -> dict:
     """Segment the object, build its box frame and width profiles, score every slice with s, c and h, and
     return the feasible candidates best first with the primitive of the best one (paper 004, Sec. IV)."""

@@ -2,19 +2,21 @@
 
 from __future__ import annotations
 
+import inspect
 import logging
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Path
 from fastapi.concurrency import run_in_threadpool
 
-from graspprim.service.deps import ApiKeyGuard, StateDep
+from graspprim.service.config import Settings
+from graspprim.service.deps import StateDep, reload_guard
 from graspprim.service.errors import BadInputError
 from graspprim.service.model_registry import NAME_PATTERN
 from graspprim.service.predictor import LoadedModel
 from graspprim.service.schemas import ModelList, ModelSummary, ReloadResponse, error_responses
 
-__all__ = ["router"]
+__all__ = ["build_router", "router"]
 
 log = logging.getLogger(__name__)
 router = APIRouter(prefix="/v1/models", tags=["models"])
@@ -45,13 +47,9 @@ async def describe_model(name: NamePath, state: StateDep) -> dict[str, Any]:
     return {**m.card, "name": m.name, "version": m.version}
 
 
-@router.post("/{name}/reload", response_model=ReloadResponse, dependencies=[ApiKeyGuard],
-             summary="Load a new version of a model from the models folder",
-             responses=error_responses(401, 404, 422))
 async def reload_model(name: NamePath, state: StateDep) -> ReloadResponse:
     """Load ``DIR/name`` again (or for the first time) and swap it in atomically: requests in flight finish on
-    the old version, later ones use the new. A folder that fails to load leaves the old version serving (422).
-    Guarded by ``X-API-Key`` when the service has an API key."""
+    the old version, later ones use the new. A folder that fails to load leaves the old version serving (422)."""
     from graspprim.models.errors import ModelsError
 
     try:
@@ -63,3 +61,22 @@ async def reload_model(name: NamePath, state: StateDep) -> ReloadResponse:
     state.metrics.reloads.labels(name, "ok").inc()
     state.metrics.set_models(state.registry.models)
     return ReloadResponse(name=model.name, version=model.version, previous_version=previous)
+
+
+_RELOAD_DOC = {True: "Needs the service's API key in `X-API-Key` (401 without it or with another key).",
+               False: "The service has no API key: only loopback clients may reload (403 from any other address)."}
+
+
+def build_router(settings: Settings) -> APIRouter:
+    """The models router with the reload route guarded as ``settings`` says (see :func:`reload_guard`)."""
+    keyed = settings.api_key is not None
+    out = APIRouter()
+    out.include_router(router)
+    reload_router = APIRouter(prefix="/v1/models", tags=["models"])
+    reload_router.add_api_route(
+        "/{name}/reload", reload_model, methods=["POST"], response_model=ReloadResponse,
+        dependencies=[reload_guard(settings)], summary="Load a new version of a model from the models folder",
+        description=f"{inspect.cleandoc(reload_model.__doc__ or '')}\n\n{_RELOAD_DOC[keyed]}",
+        responses=error_responses(401 if keyed else 403, 404, 422))
+    out.include_router(reload_router)
+    return out

@@ -1,41 +1,29 @@
 """``GET /v1/plan`` and one ``POST /v1/plan/<planner>`` route per registered geometric planner.
 
 Each route's body is the planner's parameter dataclass as JSON (every field optional; the defaults are the
-papers' settings). The dataclass validates ranges and raises ``PlannerParamsError`` naming the field, which
-becomes a 422 with ``field: body.<name>``. Planners are CPU-bound (some take ~1 s) and run in a worker thread,
+papers' settings), as a strict model whose ranges are the dataclass's own (:mod:`graspprim.service.planner_params`),
+so the schema shows them and a bad value is a 422 naming ``body.<name>`` before the planner runs. The dataclass
+still validates (cross-field rules such as ``phi_deg <= alpha_deg``) and raises ``PlannerParamsError`` naming the
+field, also a 422. Planners are CPU-bound (some take ~1 s) and run in a worker thread,
 at most ``planner_concurrency`` at a time.
 """
 
 import dataclasses
 import logging
-import typing
 from typing import Any
 
 import anyio
 from fastapi import APIRouter, Body
-from pydantic import ConfigDict, create_model
 
 from graspprim.service.deps import StateDep
 from graspprim.service.errors import BadInputError, ModelNotFoundError
+from graspprim.service.planner_params import body_model
 from graspprim.service.routes.grasp import finite_or_none
 from graspprim.service.schemas import PlannerList, PlanResponse, error_responses
 
 __all__ = ["build_router"]
 
 log = logging.getLogger(__name__)
-
-
-def _body_model(name: str, params_cls: type) -> type:
-    try:
-        hints = typing.get_type_hints(params_cls)
-    except Exception:  # noqa: BLE001 - unresolvable annotations: accept any JSON value, the dataclass checks
-        hints = {}
-    fields: dict[str, Any] = {}
-    for f in dataclasses.fields(params_cls):
-        default = f.default if f.default is not dataclasses.MISSING else None
-        fields[f.name] = (hints.get(f.name, Any) | None, default)
-    model_name = "".join(part.capitalize() for part in name.replace("_", "-").split("-")) + "PlanParams"
-    return create_model(model_name, __config__=ConfigDict(extra="forbid"), **fields)
 
 
 def _run(entry: Any, params: dict[str, Any]) -> dict:
@@ -58,7 +46,7 @@ def _run(entry: Any, params: dict[str, Any]) -> dict:
 
 
 def _route(entry: Any) -> Any:
-    Params = _body_model(entry.name, entry.params_cls)
+    Params = body_model(entry.name, entry.params_cls)
 
     async def plan(state: StateDep, params: Params | None = Body(None, examples=[{}])) -> dict:  # type: ignore[valid-type]  # noqa: E501
         given = {} if params is None else params.model_dump(exclude_unset=True)
@@ -87,7 +75,7 @@ def build_router() -> APIRouter:
     for entry in entries:
         router.add_api_route(f"/{entry.name}", _route(entry), methods=["POST"], response_model=PlanResponse,
                              summary=entry.summary or f"Run planner {entry.name}", name=f"plan_{entry.name}",
-                             responses=error_responses(413, 422))
+                             responses=error_responses(400, 413, 422))
 
     @router.post("/{planner}", include_in_schema=False)
     async def unknown(planner: str) -> None:

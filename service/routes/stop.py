@@ -8,15 +8,15 @@ from fastapi import APIRouter, Query
 from fastapi.concurrency import run_in_threadpool
 
 from graspprim.service.deps import StateDep
-from graspprim.service.errors import PayloadTooLargeError
+from graspprim.service.errors import BadInputError
 from graspprim.service.group import GroupValues, angle_bin, mode_number
 from graspprim.service.model_registry import NAME_PATTERN
 from graspprim.service.schemas import Group, StopBatchRequest, StopBatchResponse, StopDecision, error_responses
 
 __all__ = ["naive_router", "router"]
 
-router = APIRouter(prefix="/v1/stop", tags=["stop"], responses=error_responses(404, 413, 422))
-naive_router = APIRouter(prefix="/v1/stop", tags=["benchmark"], responses=error_responses(404, 413, 422))
+router = APIRouter(prefix="/v1/stop", tags=["stop"], responses=error_responses(400, 404, 413, 422))
+naive_router = APIRouter(prefix="/v1/stop", tags=["benchmark"], responses=error_responses(400, 404, 413, 422))
 ModelQuery = Annotated[str | None, Query(pattern=NAME_PATTERN, examples=["dt"], description=(
     "Stop model to use; default: the first model with task `stop` in name order (see GET /v1/models)."))]
 
@@ -45,8 +45,8 @@ async def stop(group: Group, state: StateDep, model: ModelQuery = None) -> StopD
 async def stop_batch(body: StopBatchRequest, state: StateDep, model: ModelQuery = None) -> StopBatchResponse:
     """Up to `max_batch` groups; independent by default, one execution in order with `sequence: true`."""
     limit = state.settings.max_batch
-    if len(body.groups) > limit:
-        raise PayloadTooLargeError(f"groups has {len(body.groups)} entries; the limit is {limit}", "body.groups")
+    if len(body.groups) > limit:  # the schema served shows this limit as maxItems
+        raise BadInputError(f"groups has {len(body.groups)} entries; the limit is {limit}", "body.groups")
     m = state.registry.stop_model(model)
     groups = [values_of(g) for g in body.groups]
     if m.inline:

@@ -16,6 +16,7 @@ from graspprim.service.predictor import History
 from graspprim.service.testing import cached_artifacts, sample_groups
 
 GROUP = {"mode": 2, "tactile": [1, 1, 0, 0, 1, 0, 0, 0], "pressure": [1, 1, 1, 0, 0, 0, 0, 0], "angle_deg": 62.5}
+LOOPBACK = ("127.0.0.1", 50000)  # the client address: reload without an API key answers loopback only
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +26,7 @@ def models_dir():
 
 @pytest.fixture(scope="module")
 def client(models_dir):
-    with TestClient(create_app(Settings(models_dir=models_dir))) as c:
+    with TestClient(create_app(Settings(models_dir=models_dir)), client=LOOPBACK) as c:
         yield c
 
 
@@ -102,8 +103,8 @@ def test_bad_group_names_the_field(client, change, field) -> None:
 def test_bad_requests_are_json_4xx(client) -> None:
     r = client.post("/v1/stop", content=b"{not json", headers={"content-type": "application/json"})
     assert r.status_code == 422 and r.json()["field"].startswith("body")
-    r = client.post("/v1/stop", params={"model": "primitive"}, json=GROUP)
-    assert r.status_code == 422 and r.json()["field"] == "query.model"
+    r = client.post("/v1/stop", params={"model": "primitive"}, json=GROUP)  # not a stop model: none of that name
+    assert r.status_code == 404 and r.json()["field"] == "query.model" and "'primitive'" in r.json()["error"]
     r = client.post("/v1/stop", params={"model": "missing"}, json=GROUP)
     assert r.status_code == 404 and r.json()["field"] == "query.model"
     r = client.post("/v1/stop/batch", json={"groups": []})
@@ -148,7 +149,7 @@ def test_reload_picks_up_new_artifact_with_api_key(tmp_path, models_dir, monkeyp
 
 
 def test_single_artifact_folder(models_dir) -> None:
-    with TestClient(create_app(Settings(models_dir=models_dir / "temporal"))) as c:
+    with TestClient(create_app(Settings(models_dir=models_dir / "temporal")), client=LOOPBACK) as c:
         assert [m["name"] for m in c.get("/v1/models").json()["models"]] == ["temporal"]
         assert c.post("/v1/stop", json=GROUP).json()["model"] == "temporal"
         assert c.post("/v1/models/dt/reload").status_code == 404

@@ -53,11 +53,15 @@ def test_grasp_ply_upload(client, cloud, tmp_path) -> None:
 
 
 @pytest.mark.parametrize(("kwargs", "status", "field"), [
-    ({"json": {"points": [[0, 0, 0]] * 10}}, 422, "body"),
+    ({"json": {"points": [[0, 0, 0]] * 10}}, 422, "body.points"),  # fewer than 50, in the schema
     ({"json": {"points": [[0, 0]] * 60}}, 422, "body.points.0"),
     ({"json": {"points": [[0, 0, "a"]]}}, 422, "body.points.0"),
     ({"json": {"pts": []}}, 422, "body.pts"),
-    ({"json": {"points": [[0.0, 0.0, 0.0]] * 6000}}, 413, "body.points"),
+    ({"json": {"points": [[0.0, 0.0, 0.0]] * 6000}}, 422, "body.points"),  # max_points, in the schema
+    ({"content": np.zeros((6000, 3), "<f4").tobytes(), "headers": {"content-type": "application/octet-stream"}},
+     422, "body"),
+    ({"content": np.zeros((49, 3), "<f4").tobytes(), "headers": {"content-type": "application/octet-stream"}},
+     422, "body"),
     ({"content": b"\x00" * 13, "headers": {"content-type": "application/octet-stream"}}, 422, "body"),
     ({"content": np.full(300, np.nan, "<f4").tobytes(), "headers": {"content-type": "application/octet-stream"}},
      422, "body"),
@@ -73,9 +77,17 @@ def test_grasp_bad_input(client, kwargs, status, field) -> None:
     assert "/tmp" not in r.json()["error"]  # temporary upload paths do not leak
 
 
-def test_degenerate_cloud_is_4xx(client) -> None:
-    r = client.post("/v1/grasp", json={"points": [[0.0, 0.0, 0.0]] * 100})
-    assert 400 <= r.status_code < 500
+def test_degenerate_cloud_is_an_answer_with_the_reason(client) -> None:
+    r = client.post("/v1/grasp", json={"points": [[0.0, 0.0, 0.0]] * 100})  # schema-valid, no grasp follows
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["candidates"] == [] and body["primitive"] is None and body["n_points"] == 100 and body["reason"]
+
+
+def test_grasp_schema_states_the_point_limits(client) -> None:
+    points = client.get("/openapi.json").json()["paths"]["/v1/grasp"]["post"]["requestBody"]["content"][
+        "application/json"]["schema"]["properties"]["points"]
+    assert (points["minItems"], points["maxItems"]) == (50, 5000)  # max_points of this client's settings
 
 
 def test_planners(client) -> None:
