@@ -5,6 +5,16 @@ One frame is one "data group" of Wu et al. sampled at a fixed rate: the grasp pr
 angle ``A_deg`` make ``observation.state``; the angle bin, the labels and the privileged ground truth sit
 beside it. The LeRobot bookkeeping columns (``timestamp``, ``frame_index``, ``episode_index``, ``index``,
 ``task_index``) are filled by the writer, never by the caller.
+
+The drive servo's load reading ``L_Nm`` (N·m, one value per frame) is the feature ``observation.motor_load``;
+a real hand's dataset may instead carry it as a 19th name ``L_Nm`` of ``observation.state``, and the reader
+accepts either. What the reader requires of a dataset, and what it derives, fills or ignores, is in
+:mod:`graspprim.dataset.contract`.
+
+Versions of this schema (``meta/info.json`` key :data:`SCHEMA_VERSION_KEY`, see :data:`SCHEMA_HISTORY`). A
+graspprim dataset (``robot_type`` ``graspprim_soft_suction_hand``) without the key is version 2 when it
+declares ``observation.motor_load``, else version 1; one written by another LeRobot writer has no version and
+is read by what its features hold.
 """
 
 from __future__ import annotations
@@ -25,7 +35,16 @@ __all__ = [
     "OUTCOME_HOLD",
     "OUTCOME_NAMES",
     "STATE_NAMES",
+    "LOAD_NAME",
+    "MOTOR_LOAD_FEATURE",
+    "MOTOR_LOAD_SPEC",
+    "PRIMITIVE_BY_M",
+    "REQUIRED_FEATURES",
+    "SCHEMA_HISTORY",
+    "SCHEMA_VERSION",
+    "SCHEMA_VERSION_KEY",
     "EpisodeRecord",
+    "angle_bins",
     "flat_columns",
 ]
 
@@ -38,6 +57,24 @@ OUTCOME_DROP, OUTCOME_HOLD, OUTCOME_CRUSH = 0, 1, 2
 OUTCOME_NAMES = {OUTCOME_DROP: "drop", OUTCOME_HOLD: "hold", OUTCOME_CRUSH: "crush"}
 GEOMETRY_KEYS = ("width", "thickness", "smoothness", "curvature", "relative_position", "height")
 REQUIRED_META_KEYS = ("object", "category", "primitive", "seed", "draw")
+PRIMITIVE_BY_M = {1: "fingertip", 2: "palm", 3: "wrapping"}  # the value of M -> the primitive's name
+
+# The servo load reading: its own feature, or a 19th name of observation.state in a real hand's dataset.
+MOTOR_LOAD_FEATURE = "observation.motor_load"
+LOAD_NAME = "L_Nm"
+
+# meta/info.json key naming the graspprim schema that wrote a dataset (absent: see the module docstring).
+SCHEMA_VERSION_KEY = "graspprim_schema_version"
+SCHEMA_VERSION = 2
+SCHEMA_HISTORY = {
+    1: "observation.state [M, T0..T7, P0..P7, A_deg], observation.angle_bin, label.stop, label.outcome, "
+       "privileged.* (no version key in meta/info.json)",
+    2: "schema 1 plus observation.motor_load [L_Nm] (the drive servo's load reading, N·m); the first to name "
+       "its version in meta/info.json",
+}
+# Features every dataset must hold; observation.angle_bin is derived from A_deg when absent, and the rest of
+# EPISODE_FEATURES (privileged.*, observation.motor_load) is optional.
+REQUIRED_FEATURES = ("observation.state", "label.stop", "label.outcome")
 
 
 def _ft(dtype: str, names: list[str]) -> dict[str, Any]:
@@ -48,6 +85,7 @@ def _ft(dtype: str, names: list[str]) -> dict[str, Any]:
 EPISODE_FEATURES: dict[str, dict[str, Any]] = {
     "observation.state": _ft("float32", STATE_NAMES),
     "observation.angle_bin": _ft("int64", ["A_bin"]),
+    "observation.motor_load": _ft("float32", ["L_Nm"]),
     "label.stop": _ft("int64", ["stop"]),
     "label.outcome": _ft("int64", ["outcome"]),
     "privileged.squeeze_force_n": _ft("float32", ["squeeze_force_n"]),
@@ -66,6 +104,8 @@ BOOKKEEPING_FEATURES: dict[str, dict[str, Any]] = {
     "index": {"dtype": "int64", "shape": [1], "names": None},
     "task_index": {"dtype": "int64", "shape": [1], "names": None},
 }
+
+MOTOR_LOAD_SPEC = EPISODE_FEATURES[MOTOR_LOAD_FEATURE]
 
 # The full feature spec as it appears in meta/info.json.
 FEATURES: dict[str, dict[str, Any]] = {**EPISODE_FEATURES, **BOOKKEEPING_FEATURES}
@@ -97,6 +137,19 @@ class EpisodeRecord:
     def n_frames(self) -> int:
         """Number of frames (the leading dimension of ``observation.state``)."""
         return int(np.asarray(self.frames["observation.state"]).shape[0])
+
+
+def angle_bins(a_deg: np.ndarray) -> np.ndarray:
+    """The paper's discretisation of the motor angle, vectorised: ``floor(A / 5 deg)`` clipped to 0..35.
+
+    Args:
+        a_deg: Motor angles in degrees, any shape.
+
+    Returns:
+        int64 bins of the same shape (the hand's ``angle_bin`` for each value).
+    """
+    a = np.maximum(np.asarray(a_deg, dtype=np.float64), 0.0)
+    return np.minimum(a // (180.0 / N_ANGLE_BINS), N_ANGLE_BINS - 1).astype(np.int64)
 
 
 def flat_columns(feature: str) -> list[str]:

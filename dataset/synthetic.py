@@ -64,6 +64,8 @@ def synthetic_episode(episode_index: int, n_frames: int = 150, seed: int = 0, fp
     frames = {
         "observation.state": state,
         "observation.angle_bin": np.minimum((a_deg // 5).astype(np.int64), N_ANGLE_BINS - 1)[:, None],
+        # The servo load: ~0.2 N·m closing free, rising with the squeeze (no extra draw: the rest is unchanged).
+        "observation.motor_load": (0.2 + 0.06 * squeeze).astype(np.float32)[:, None],
         "label.stop": stop[:, None],
         "label.outcome": outcome.astype(np.int64)[:, None],
         "privileged.squeeze_force_n": squeeze[:, None],

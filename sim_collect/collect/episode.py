@@ -23,7 +23,7 @@ from graspprim.sim_collect.hand.config import MOTOR_ANGLE_MAX_DEG, HandConfig
 from graspprim.sim_collect.hand.mjcf import HAND_GEOM_GROUP
 from graspprim.sim_collect.world.catalog import ObjectSpec
 from graspprim.sim_collect.world.depth_camera import DepthCameraConfig, capture_point_cloud
-from graspprim.sim_collect.world.env import GraspEnv, Observation, Randomization
+from graspprim.sim_collect.world.env import GraspEnv, Observation, Privileged, Randomization
 from graspprim.sim_collect.world.primitives import PRIMITIVES
 from graspprim.sim_collect.world.scene import FIXTURE_GEOM_GROUP
 
@@ -91,19 +91,20 @@ class EpisodeResult:
     physics_s: float
 
 
-def _frame_columns(obs: list[Observation], labels: FrameLabels) -> dict[str, np.ndarray]:
+def _frame_columns(obs: list[Observation], truth: list[Privileged], labels: FrameLabels) -> dict[str, np.ndarray]:
     """The dataset's per-frame features (LeRobot's bookkeeping columns are the writer's job)."""
     state = np.array([[o.M, *o.T, *o.P, o.A_deg] for o in obs], dtype=np.float32)
     return {
         "observation.state": state,
         "observation.angle_bin": np.array([[o.A_bin] for o in obs], dtype=np.int64),
+        "observation.motor_load": np.array([[o.L_nm] for o in obs], dtype=np.float32),
         "label.stop": labels.stop[:, None],
         "label.outcome": labels.outcome[:, None],
-        "privileged.squeeze_force_n": np.array([[o.squeeze_force_n] for o in obs], dtype=np.float32),
-        "privileged.deform_rate": np.array([[o.deform_rate] for o in obs], dtype=np.float32),
-        "privileged.object_pos_world": np.array([o.object_pos_world for o in obs], dtype=np.float32),
-        "privileged.touch_n": np.array([o.touch_n for o in obs], dtype=np.float32),
-        "privileged.vacuum_kpa": np.array([o.vacuum_kpa for o in obs], dtype=np.float32),
+        "privileged.squeeze_force_n": np.array([[t.squeeze_force_n] for t in truth], dtype=np.float32),
+        "privileged.deform_rate": np.array([[t.deform_rate] for t in truth], dtype=np.float32),
+        "privileged.object_pos_world": np.array([t.object_pos_world for t in truth], dtype=np.float32),
+        "privileged.touch_n": np.array([t.touch_n for t in truth], dtype=np.float32),
+        "privileged.vacuum_kpa": np.array([t.vacuum_kpa for t in truth], dtype=np.float32),
         "privileged.trial_slip_m": labels.trial_slip_m[:, None],
     }
 
@@ -155,15 +156,17 @@ def run_episode(plan: EpisodePlan, spec: ObjectSpec, hand: HandConfig | None = N
     env = GraspEnv(spec, plan.primitive, hand=hand, randomization=draw, frame_rate_hz=fps)
     geometry = view_geometry(env, rng)
     obs = [env.reset()]
+    truth = [env.privileged()]
     snaps = [env.save_state()]
     rate = env.hand.motor_speed_deg_s * env.frame_dt
     cmd = 0.0
     while cmd < MOTOR_ANGLE_MAX_DEG:
         cmd = min(MOTOR_ANGLE_MAX_DEG, cmd + rate)
         obs.append(env.step(cmd))
+        truth.append(env.privileged())
         snaps.append(env.save_state())
     rollout_steps = round(env.data.time / env.model.opt.timestep)
-    in_contact = np.array([o.squeeze_force_n > 0 for o in obs])
+    in_contact = np.array([t.squeeze_force_n > 0 for t in truth])
     bins = np.array([o.A_bin for o in obs])
     labels = label_execution(env, snaps, bins, in_contact, exhaustive=exhaustive_oracle)
     meta = {
@@ -171,5 +174,5 @@ def run_episode(plan: EpisodePlan, spec: ObjectSpec, hand: HandConfig | None = N
         "seed": plan.seed, "draw": dataclasses.asdict(draw), "fps": fps,
         "geometry": geometry,
     }
-    return EpisodeResult(plan, _frame_columns(obs, labels), labels, meta, rollout_steps,
+    return EpisodeResult(plan, _frame_columns(obs, truth, labels), labels, meta, rollout_steps,
                          time.perf_counter() - t0, env.physics_s)

@@ -1,13 +1,16 @@
 """Does stopping here hold? Lift-and-hold trials from the current state of a GraspEnv.
 
-The physics that labels the data: hold the motor where it is, settle, lift the object ~10 cm and
-hold it ~1 s, and score *drop/slip* (it slid more than ~5 mm relative to the fingertips, which
-includes staying on the table), *crush* (squeeze beyond the object's ``deformation_force``, or a
-soft cup's deform rate beyond 1.1) or *hold*.
+The physics that labels the data *and* scores the closed-loop trials (one definition, so a label says exactly
+what the executor will score): hold the motor where it is, settle, lift the object 10 cm in 0.5 s and hold it
+2 s — a user judges a grasp by whether it survives being carried, and 1 s let slow slips (an apple, a towel)
+pass as holds that the executor then scored as slips — and score *drop/slip* (it slid more than ~5 mm
+relative to the fingertips, which includes staying on the table), *crush* (squeeze beyond the object's
+``deformation_force``, or a soft cup's deform rate beyond 1.1) or *hold*.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,7 +38,7 @@ class HoldTrial:
     settle_s: float = 0.1
     lift_m: float = 0.10
     lift_s: float = 0.5
-    hold_s: float = 1.0
+    hold_s: float = 2.0
     slip_tol_m: float = 0.005
 
 
@@ -67,13 +70,20 @@ class _TrialOver(Exception):
     """Raised inside a trial's frame callback once its outcome is decided."""
 
 
-def try_hold(env: GraspEnv, trial: HoldTrial | None = None) -> HoldResult:
+def try_hold(env: GraspEnv, trial: HoldTrial | None = None,
+             on_frame: Callable[[GraspEnv], None] | None = None) -> HoldResult:
     """Run a lift-and-hold from the env's current state (the state is consumed: branch first).
 
     The first event decides and ends the trial early: *crush* as soon as the squeeze passes the
     object's ``deformation_force`` (or a soft cup's rim deform rate passes 1.1), *drop/slip* as soon
     as the object has moved more than ``slip_tol_m`` relative to the fingertips since the lift
     began; a trial that sees neither through settle, lift and hold is a *hold*.
+
+    Args:
+        env: the grasp, stopped where the trial starts.
+        trial: how the lift is run and judged.
+        on_frame: called after every judged frame (e.g. a policy that tightens the grip while it is carried);
+            it may change the motor command (:meth:`GraspEnv.command_motor`), never the judging.
     """
     trial = trial or HoldTrial()
     probe = env.probe
@@ -96,6 +106,8 @@ def try_hold(env: GraspEnv, trial: HoldTrial | None = None) -> HoldResult:
             if state["slip"] > trial.slip_tol_m:
                 state["outcome"] = OUTCOME_DROP
                 raise _TrialOver
+        if on_frame is not None:
+            on_frame(env)
 
     try:
         env.run(trial.settle_s, on_frame=watch)

@@ -14,7 +14,10 @@ from pathlib import Path
 
 import typer
 
-DEFAULT_POLICIES = ["oracle", "fixed-angle", "first-contact", "never"]
+#: Policies run when no ``--policy`` is given; with ``--dataset`` the tuned baselines join them, and with
+#: ``--models`` every artifact folder there (``model:<name>``).
+DEFAULT_POLICIES = ["oracle", "first-contact", "never"]
+TUNED_BASELINES = ["fixed-angle", "force-limit"]
 #: ``--experiment`` values.
 EXPERIMENTS = ("objects", "cups")
 #: Catalogs shipped in ``graspprim.sim_collect.objects`` that ``--objects`` / ``--unseen-objects`` take by name.
@@ -55,6 +58,27 @@ def _select_objects(experiment: str, objects: Path | None, unseen_objects: Path 
     return seen, unseen
 
 
+def default_policies(models: Path | None, dataset: Path | None) -> list[str]:
+    """The policies of a run without ``--policy``: the baselines that need nothing, those tuned on ``dataset``, and
+    every stop or hold-ability artifact folder under ``models``."""
+    names = list(DEFAULT_POLICIES) + (list(TUNED_BASELINES) if dataset is not None else [])
+    if models is not None and Path(models).is_dir():
+        names += [f"model:{d.name}" for d in sorted(Path(models).iterdir())
+                  if (d / "model_card.json").is_file() and _decides_stop(d / "model_card.json")]
+    return names
+
+
+def _decides_stop(card_path: Path) -> bool:
+    from graspprim.service.predictor import DECISION_TASKS
+
+    return json.loads(card_path.read_text()).get("task") in DECISION_TASKS
+
+
+def _fmt(block: dict, key: str, spec: str) -> str:
+    """``block[key]`` formatted, ``-`` when it is missing or ``None`` (a planner that applied to no trial)."""
+    return "-" if block.get(key) is None else spec.format(block[key])
+
+
 def _print_table(summary: dict, out: Path) -> None:
     from rich.console import Console
     from rich.table import Table
@@ -64,9 +88,9 @@ def _print_table(summary: dict, out: Path) -> None:
         table.add_column(col, justify="left" if col == "policy" else "right")
     for name, p in summary["policies"].items():
         unseen = f"{p['unseen']['success_rate']:.2f}" if p["unseen"] else "-"
-        table.add_row(name, str(p["n_trials"]), *(f"{p[k]:.2f}" for k in ("success_rate", "slip_rate", "drop_rate",
-                                                                          "crush_rate")),
-                      unseen, f"{p['mean_stop_angle_deg']:.1f}", f"{p['mean_time_to_grasp_s']:.2f} s")
+        table.add_row(name, str(p["n_trials"]), *(_fmt(p, k, "{:.2f}") for k in ("success_rate", "slip_rate",
+                                                                                 "drop_rate", "crush_rate")),
+                      unseen, _fmt(p, "mean_stop_angle_deg", "{:.1f}"), _fmt(p, "mean_time_to_grasp_s", "{:.2f} s"))
     Console().print(table)
     if summary["cups"] is not None:
         cups = Table(title="paper cups: deform rate mean +- std (crushed / trials)")
@@ -99,19 +123,26 @@ def execute(
     seed: int = typer.Option(0, help="Seed of the trials' randomisation."),
     out: Path = typer.Option(Path("execution"), "--out", help="Output folder (summary.json, outcomes.png, "
                              "cups_deform.png, frames/, report.html)."),
-    policy: list[str] = typer.Option(DEFAULT_POLICIES, "--policy", help="model:<name>, fixed-angle, "
-                                     "first-contact, oracle, never or service:<name> (repeatable)."),
+    policy: list[str] = typer.Option([], "--policy", help="model:<name>, fixed-angle, force-limit, "
+                                     "first-contact, oracle, never or service:<name> (repeatable). Default: oracle, "
+                                     "first-contact, never; plus fixed-angle and force-limit with --dataset, plus "
+                                     "model:<name> for every artifact folder under --models."),
     grasp: str = typer.Option("view", "--grasp", help="Where the primitive comes from: view (the best candidate "
                               "of the trial's simulated depth view; the rule when it has none) or rule (the "
                               "width/thickness rule on the catalog sizes)."),
     primitive: str = typer.Option(None, help="Execute this primitive on every object (overrides --grasp)."),
-    dataset: Path = typer.Option(None, "--dataset", help="Collected dataset the fixed-angle baseline is tuned on."),
+    dataset: Path = typer.Option(None, "--dataset", help="Collected dataset the fixed-angle and force-limit "
+                                 "baselines are tuned on."),
     frames: int = typer.Option(6, "--frames", min=0, help="Objects whose trial 0 is rendered (stop and end of "
                                "hold) with the best non-oracle policy; 0: none."),
     api_key_env: str = typer.Option(None, "--api-key-env", help="Environment variable holding the service's "
                                     "API key (sent as X-API-Key)."),
     workers: int = typer.Option(1, "--workers", min=1, help="Processes executing objects in parallel (same "
                                 "trials and results as one)."),
+    planner: list[str] = typer.Option([], "--planner", help="Also execute a geometric planner's grasp on the same "
+                                      "trials, planned on the trial's depth view and executed by floating "
+                                      "fingertips (repeatable): stability-ga (paper 002), three-finger (000), "
+                                      "flat-object (001, n/a where it does not apply). Adds planner:<name> rows."),
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON instead of a table."),
 ) -> None:
     """Closed-loop execution: see, close until each policy says stop, lift 10 cm, hold 2 s, score; same trials.
@@ -125,7 +156,7 @@ def execute(
     from graspprim.sim_collect.errors import ConfigError
     from graspprim.sim_collect.execute.executor import run_execution
     from graspprim.sim_collect.execute.grasp_frames import best_policy, render_grasp_frames
-    from graspprim.sim_collect.execute.policies import FixedAnglePolicy, make_policies, make_policy
+    from graspprim.sim_collect.execute.policies import FixedAnglePolicy, ForceLimitPolicy, make_policies, make_policy
     from graspprim.sim_collect.execute.report import write_report
 
     seen, unseen = _select_objects(experiment, objects, unseen_objects, only)
@@ -135,11 +166,18 @@ def execute(
         api_key = os.environ.get(api_key_env)
         if not api_key:
             raise ConfigError(f"--api-key-env {api_key_env}: the environment variable is unset or empty")
+    policy = list(policy) or default_policies(models, dataset)
+    from graspprim.sim_collect.execute.planner_plans import EXECUTABLE_PLANNERS
+
+    if any(p not in EXECUTABLE_PLANNERS for p in planner):
+        raise ConfigError(f"--planner must be one of {list(EXECUTABLE_PLANNERS)}, got {list(planner)}")
     policies = [make_policy(p, models=models, dataset=dataset, service=service, api_key=api_key) for p in policy]
-    fixed = next((p.table for p in policies if isinstance(p, FixedAnglePolicy)), None)  # tuned once, here
+    # Tuned once, here, and handed to the worker processes.
+    fixed = next((p.table for p in policies if isinstance(p, FixedAnglePolicy)), None)
+    force = next((p.table for p in policies if isinstance(p, ForceLimitPolicy)), None)
     factory = partial(make_policies, tuple(policy), models=models, fixed_angle_table=fixed, service=service,
-                      api_key=api_key)
-    total = (len(seen) + len(unseen)) * trials * len(policies)
+                      api_key=api_key, force_limit_table=force)
+    total = (len(seen) + len(unseen)) * trials * (len(policies) + len(planner))
     console = Console(stderr=True)
     with Progress(TextColumn("[bold]execute"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   TextColumn("{task.description}"), console=console, disable=json_out) as bar:
@@ -151,10 +189,14 @@ def execute(
         summary = run_execution(seen, trials, seed, policies, unseen=unseen or None, primitive=primitive,
                                 grasp=grasp, service=service, api_key=api_key, progress=tick, workers=workers,
                                 policy_factory=factory)
+        best = best_policy(summary)  # the frames show a soft-hand policy
+        if planner:
+            from graspprim.sim_collect.execute.planner_trial import add_planner_rows
+
+            add_planner_rows(summary, planner, seen, unseen or None, progress=tick)
     summary["config"]["experiment"] = experiment
     rendered = []
     if frames:
-        best = best_policy(summary)
         rendered = render_grasp_frames(summary, seen + unseen, next(p for p in policies if p.name == best),
                                        out / "frames", max_objects=frames)
     write_report(summary, out, rendered)

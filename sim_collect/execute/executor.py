@@ -28,7 +28,7 @@ from graspprim.sim_collect.collect.rule import rule_primitive
 from graspprim.sim_collect.errors import ConfigError
 from graspprim.sim_collect.execute.cup_experiment import cup_block
 from graspprim.sim_collect.execute.grasp_view import GRASP_SOURCES, ViewGrasp, choose_grasp, view_cloud
-from graspprim.sim_collect.execute.policies import Policy
+from graspprim.sim_collect.execute.policies import Policy, TrialContext
 from graspprim.sim_collect.execute.summary import OUTCOMES, RATE_KEYS, policy_block
 from graspprim.sim_collect.hand.config import MOTOR_ANGLE_MAX_DEG, HandConfig
 from graspprim.sim_collect.world.catalog import ObjectSpec
@@ -37,8 +37,8 @@ from graspprim.sim_collect.world.env import GraspEnv, Randomization
 __all__ = ["EXECUTION_TRIAL", "OUTCOMES", "RATE_KEYS", "TrialResult", "classify_outcome", "run_execution",
            "run_trial", "trial_draw", "trial_view"]
 
-#: The lift-and-hold every trial is scored with.
-EXECUTION_TRIAL = HoldTrial(hold_s=2.0)
+#: The lift-and-hold every trial is scored with: the same as the labels' (``HoldTrial()``).
+EXECUTION_TRIAL = HoldTrial()
 #: Called with the trial's environment at ``"stop"`` (before the lift) and ``"hold"`` (after the hold).
 FrameHook = Callable[[GraspEnv, str], None]
 
@@ -65,6 +65,8 @@ class TrialResult:
         stopped_by_policy: False when closing reached 180 deg without a stop.
         stop_angle_deg: motor angle at the stop (deg).
         stop_bin: its 5-degree bin.
+        stop_load_nm: the servo load reading at the stop (N·m).
+        tightened_deg: degrees the policy closed further during the lift and hold (0: it held still).
         frames_to_stop: closing frames before the stop.
         time_to_grasp_s: simulated closing time from the pre-grasp pose to the stop (s).
         slip_m, lifted_m, max_squeeze_n: from the lift-and-hold (m, m, N).
@@ -88,6 +90,8 @@ class TrialResult:
     stopped_by_policy: bool
     stop_angle_deg: float
     stop_bin: int
+    stop_load_nm: float
+    tightened_deg: float
     frames_to_stop: int
     time_to_grasp_s: float
     slip_m: float
@@ -159,7 +163,8 @@ def run_trial(spec: ObjectSpec, policy: Policy, draw: Randomization, primitive: 
     env = GraspEnv(spec, primitive, hand=hand, randomization=draw)
     obs = env.reset()
     t0 = obs.time_s
-    policy.reset(env)
+    # Only the oracle is handed the simulation; every other policy works from the measured observation alone.
+    policy.reset(TrialContext(primitive=primitive, frame_dt_s=env.frame_dt, env=env if policy.privileged else None))
     rate = env.hand.motor_speed_deg_s * env.frame_dt
     cmd, frames, stopped = 0.0, 0, False
     try:
@@ -174,9 +179,18 @@ def run_trial(spec: ObjectSpec, policy: Policy, draw: Randomization, primitive: 
             frames += 1
     finally:
         policy.close()
+    stop_obs = obs
+    tightened = []
+
+    def tighten(env_: GraspEnv) -> None:
+        extra = policy.tighten(env_.observe())
+        if extra > 0.0:
+            tightened.append(extra)
+            env_.command_motor(min(MOTOR_ANGLE_MAX_DEG, env_.motor_command_deg + extra))
+
     if on_frame is not None:
         on_frame(env, "stop")
-    result = try_hold(env, hold)
+    result = try_hold(env, hold, on_frame=tighten)
     if on_frame is not None:
         on_frame(env, "hold")
     view_row = (view or ViewGrasp(None, 0, None, None)).to_row()
@@ -184,8 +198,9 @@ def run_trial(spec: ObjectSpec, policy: Policy, draw: Randomization, primitive: 
     return TrialResult(
         policy=policy.name, object=spec.name, category=spec.category, split=split, trial=trial, primitive=primitive,
         rule_primitive=rule, grasp_source=source, **view_row, view_matches_rule=matches,
-        outcome=classify_outcome(result, hold), stopped_by_policy=stopped, stop_angle_deg=float(obs.A_deg),
-        stop_bin=int(obs.A_bin), frames_to_stop=frames, time_to_grasp_s=float(obs.time_s - t0),
+        outcome=classify_outcome(result, hold), stopped_by_policy=stopped, stop_angle_deg=float(stop_obs.A_deg),
+        stop_bin=int(stop_obs.A_bin), stop_load_nm=float(stop_obs.L_nm), tightened_deg=float(sum(tightened)),
+        frames_to_stop=frames, time_to_grasp_s=float(stop_obs.time_s - t0),
         slip_m=float(result.slip_m), lifted_m=float(result.lifted_m), max_squeeze_n=float(result.max_squeeze_n),
         deform_rate=float(result.max_deform_rate) if spec.soft else None)
 

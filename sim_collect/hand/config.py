@@ -38,7 +38,7 @@ class HandConfig:
         tendon_stiffness: elastic tendon stiffness (N m / rad); after contact the squeeze grows with A.
         joint_stiffness: return springs of the 4 joints, proximal to tip (N m / rad).
         joint_damping: damping of each finger joint (N m s / rad).
-        suction_gain: adhesion force of one cup at full vacuum (N).
+        suction_gain: suction force of one sealed cup at full vacuum (N).
         motor_speed_deg_s: closing rate of the drive motor during an execution (deg/s).
     """
 

@@ -5,8 +5,10 @@ compensated). Two fingers of four compliant links each hang from the palm and cl
 x-z plane; one drive motor (hinge ``motor``, angle A in 0..pi rad) pulls both fingers through an
 elastic fixed tendon per finger, tendon length = sum(q_finger) - r * A. Once a finger is blocked,
 more motor angle stretches the tendon, so the squeeze grows with A (the compliance that makes the
-stop moment matter). Each link carries one suction-cup pad (``adhesion`` actuator on the link body)
-and one tactile switch (``touch`` site over the pad): 8 of each.
+stop moment matter). Each link carries one suction-cup pad (its suction force is applied only where the
+cup seals on the object, :mod:`graspprim.sim_collect.world.suction_seal`) and one tactile switch (``touch``
+site over the pad): 8 of each. The load torque on the drive motor (its tendons' pull) is what the servo's
+load register reads (:mod:`graspprim.sim_collect.world.motor_load`).
 
 Hand frame: origin at the centre of the palm's lower face, fingers along -z, closing along x.
 """
@@ -176,19 +178,15 @@ def hand_defaults_xml() -> str:
 
 
 def hand_actuators_xml(cfg: HandConfig) -> str:
-    """Wrist position servos, the drive motor servo and the 8 suction (adhesion) actuators."""
-    adhesion = "\n".join(
-        f'    <adhesion name="suction_{pad}" body="{pad}" ctrlrange="0 1" gain="{cfg.suction_gain}"/>'
-        for pad in PAD_NAMES
-    )
-    return f"""
+    """Wrist position servos and the drive motor servo (suction is a force between a sealed pad and the object,
+    applied by the environment, not an actuator: MuJoCo's adhesion would also pull on the table)."""
+    return """
   <actuator>
     <position name="wrist_x" joint="wrist_x" kp="3000" kv="120" ctrlrange="-1 1"/>
     <position name="wrist_y" joint="wrist_y" kp="3000" kv="120" ctrlrange="-1 1"/>
     <position name="wrist_z" joint="wrist_z" kp="3000" kv="120" ctrlrange="-1 1"/>
     <position name="wrist_yaw" joint="wrist_yaw" kp="50" kv="3" ctrlrange="-3.1416 3.1416"/>
     <position name="motor" joint="motor" kp="200" kv="2" ctrlrange="0 3.1416"/>
-{adhesion}
   </actuator>"""
 
 

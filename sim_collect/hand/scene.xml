@@ -164,14 +164,6 @@
     <position name="wrist_z" joint="wrist_z" kp="3000" kv="120" ctrlrange="-1 1"/>
     <position name="wrist_yaw" joint="wrist_yaw" kp="50" kv="3" ctrlrange="-3.1416 3.1416"/>
     <position name="motor" joint="motor" kp="200" kv="2" ctrlrange="0 3.1416"/>
-    <adhesion name="suction_left_proximal" body="left_proximal" ctrlrange="0 1" gain="1.0"/>
-    <adhesion name="suction_left_middle" body="left_middle" ctrlrange="0 1" gain="1.0"/>
-    <adhesion name="suction_left_distal" body="left_distal" ctrlrange="0 1" gain="1.0"/>
-    <adhesion name="suction_left_tip" body="left_tip" ctrlrange="0 1" gain="1.0"/>
-    <adhesion name="suction_right_proximal" body="right_proximal" ctrlrange="0 1" gain="1.0"/>
-    <adhesion name="suction_right_middle" body="right_middle" ctrlrange="0 1" gain="1.0"/>
-    <adhesion name="suction_right_distal" body="right_distal" ctrlrange="0 1" gain="1.0"/>
-    <adhesion name="suction_right_tip" body="right_tip" ctrlrange="0 1" gain="1.0"/>
   </actuator>
 
   <sensor>

@@ -3,7 +3,10 @@
 Lifecycle in the spirit of robosuite: the model is built and compiled once per (hand, object,
 primitive, randomisation); :meth:`GraspEnv.reset` puts the hand at its pre-grasp standoff and
 runs the approach; :meth:`GraspEnv.step` holds a motor command for one control frame (default
-100 Hz) and returns the paper's data group {M, T, P, A, A_bin} with privileged ground truth.
+100 Hz) and returns what the real hand measures: the paper's data group {M, T, P, A, A_bin} and the drive
+servo's load L (:class:`Observation`). The ground truth the simulation alone knows (squeeze, object pose,
+deform rate, raw forces and vacuum) is a separate :class:`Privileged` from :meth:`GraspEnv.privileged`, for the
+oracle, the labels and the scoring: a policy handed an :class:`Observation` cannot reach it.
 :meth:`save_state` / :meth:`restore_state` make branching rollouts cheap (``mj_getState``).
 """
 
@@ -21,6 +24,7 @@ from graspprim.sim_collect.errors import ConfigError, SimulationError
 from graspprim.sim_collect.hand.config import MOTOR_ANGLE_MAX_DEG, N_PADS, PAD_NAMES, HandConfig, angle_bin
 from graspprim.sim_collect.hand.mjcf import HAND_HOME
 from graspprim.sim_collect.world.catalog import ObjectSpec
+from graspprim.sim_collect.world.motor_load import MotorLoadSensor
 from graspprim.sim_collect.world.primitives import GraspPose, check_primitive, plan_grasp
 from graspprim.sim_collect.world.probes import ContactProbe
 from graspprim.sim_collect.world.scene import SceneOptions, scene_xml
@@ -40,6 +44,9 @@ class Randomization:
         mass_scale: multiplier of the object's mass.
         switch_thresholds_n: operating force of each tactile switch (N), shape (8,).
         suction_tau_scale: multiplier of the suction time constants.
+        load_gain: the motor load reading's calibration gain.
+        load_offset_nm: the motor load reading's calibration offset (N·m).
+        load_noise_seed: seeds the load reading's noise sequence.
     """
 
     object_offset_xy: tuple[float, float] = (0.0, 0.0)
@@ -48,6 +55,9 @@ class Randomization:
     mass_scale: float = 1.0
     switch_thresholds_n: tuple[float, ...] = (2.55,) * N_PADS
     suction_tau_scale: float = 1.0
+    load_gain: float = 1.0
+    load_offset_nm: float = 0.0
+    load_noise_seed: int = 0
 
     @classmethod
     def draw(cls, rng: np.random.Generator, pos_err: float = 0.005, yaw_err_deg: float = 5.0,
@@ -55,6 +65,7 @@ class Randomization:
              tau_rel: float = 0.25) -> Randomization:
         """Uniform draws within +-the given bounds (defaults: the collection issue's)."""
         sensors = sensors or SensorConfig()
+        load = sensors.motor_load
         return cls(
             object_offset_xy=tuple(float(v) for v in rng.uniform(-pos_err, pos_err, size=2)),
             object_yaw_deg=float(rng.uniform(-yaw_err_deg, yaw_err_deg)),
@@ -62,6 +73,9 @@ class Randomization:
             mass_scale=float(rng.uniform(1 - mass_rel, 1 + mass_rel)),
             switch_thresholds_n=tuple(float(v) for v in draw_switch_thresholds(sensors, rng)),
             suction_tau_scale=float(rng.uniform(1 - tau_rel, 1 + tau_rel)),
+            load_gain=float(rng.uniform(1 - load.gain_rel, 1 + load.gain_rel)),
+            load_offset_nm=float(rng.uniform(-load.offset_nm, load.offset_nm)),
+            load_noise_seed=int(rng.integers(2**31)),
         )
 
 
@@ -74,17 +88,21 @@ class Snapshot:
         vacuum_kpa: the 8 cups' vacuum (kPa).
         wrist_target: wrist servo targets (x, y, z in m relative to the home pose, yaw in rad).
         motor_cmd_deg: drive motor command (deg).
+        load_filtered_nm: the load sensor's current-loop state (N·m).
+        sealed: which cups sealed in the last frame (the suction force acts on those).
     """
 
     state: np.ndarray
     vacuum_kpa: np.ndarray
     wrist_target: np.ndarray
     motor_cmd_deg: float
+    load_filtered_nm: float
+    sealed: tuple[bool, ...]
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class Observation:
-    """One sampling moment: the paper's data group and privileged ground truth.
+    """One sampling moment as the real hand measures it: the paper's data group and the servo load.
 
     Attributes:
         M: grasp primitive code (1 fingertip, 2 palm, 3 wrapping).
@@ -92,12 +110,8 @@ class Observation:
         P: suction pressure bits, shape (8,), uint8.
         A_deg: drive motor angle (deg).
         A_bin: floor(A / 5), 0..35.
+        L_nm: the drive servo's load reading (N·m, :mod:`~graspprim.sim_collect.world.motor_load`).
         time_s: simulated time (s).
-        object_pos_world: object centre (m), shape (3,). Privileged.
-        squeeze_force_n: half the summed normal force of hand-object contacts (N). Privileged.
-        deform_rate: rim long/short axis ratio for soft cups, 1.0 for rigid objects. Privileged.
-        touch_n: raw touch-sensor forces (N), shape (8,). Privileged.
-        vacuum_kpa: raw cup vacuum levels (kPa), shape (8,). Privileged.
     """
 
     M: int
@@ -105,12 +119,29 @@ class Observation:
     P: np.ndarray
     A_deg: float
     A_bin: int
+    L_nm: float
     time_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class Privileged:
+    """Ground truth only the simulation knows: for the oracle, the labels and the scoring, never a policy.
+
+    Attributes:
+        object_pos_world: object centre (m), shape (3,).
+        squeeze_force_n: the mean net force the two fingers apply to the object (N).
+        deform_rate: rim long/short axis ratio for soft cups, 1.0 for rigid objects.
+        touch_n: raw touch-sensor forces (N), shape (8,).
+        vacuum_kpa: raw cup vacuum levels (kPa), shape (8,).
+        motor_torque_nm: the true load torque on the drive motor (N·m), what the load reading measures.
+    """
+
     object_pos_world: np.ndarray
     squeeze_force_n: float
     deform_rate: float
     touch_n: np.ndarray = field(repr=False)
     vacuum_kpa: np.ndarray = field(repr=False)
+    motor_torque_nm: float = 0.0
 
 
 class GraspEnv:
@@ -151,17 +182,19 @@ class GraspEnv:
             approach=self.pose.approach)
         self.model = mujoco.MjModel.from_xml_string(scene_xml(spec, self.hand, self.options))
         self.data = mujoco.MjData(self.model)
-        self.probe = ContactProbe(self.model, self.data)
+        self.probe = ContactProbe(self.model, self.data, self.sensor_cfg.seal)
         self._thresholds = np.asarray(self.rand.switch_thresholds_n)
         self._cups = SuctionCups(self.sensor_cfg, self.rand.suction_tau_scale)
+        self._sealed = (False,) * N_PADS
+        self._load = MotorLoadSensor(self.sensor_cfg.motor_load, self.rand.load_gain, self.rand.load_offset_nm,
+                                     self.rand.load_noise_seed)
         m = self.model
         self._act_wrist = np.array([m.actuator(n).id for n in ("wrist_x", "wrist_y", "wrist_z", "wrist_yaw")])
         self._act_motor = m.actuator("motor").id
-        suction0 = m.actuator(f"suction_{PAD_NAMES[0]}").id  # declared back to back in hand_actuators_xml
-        self._act_suction = slice(suction0, suction0 + N_PADS)
         touch0 = m.sensor_adr[m.sensor(f"touch_{PAD_NAMES[0]}").id]  # the 8 touch sensors are contiguous
         self._touch = slice(touch0, touch0 + N_PADS)
         self._motor_qadr = m.jnt_qposadr[m.joint("motor").id]
+        self._motor_dofadr = m.jnt_dofadr[m.joint("motor").id]
         wrist_qadr = [m.jnt_qposadr[m.joint(n).id] for n in ("wrist_x", "wrist_y", "wrist_z", "wrist_yaw")]
         self._wrist_qadr = np.array(wrist_qadr)
         self._motor_cmd_deg = 0.0
@@ -175,12 +208,14 @@ class GraspEnv:
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         self._cups = SuctionCups(self.sensor_cfg, self.rand.suction_tau_scale)
+        self._sealed = (False,) * N_PADS
         start = self.pose.standoff_pos_world()
         self._set_wrist(start, self.pose.yaw_rad)
         d.qpos[self._wrist_qadr] = self._wrist_target
         self._motor_cmd_deg = 0.0
         d.ctrl[self._act_motor] = 0.0
         mujoco.mj_forward(m, d)
+        self._load.reset(self._motor_load_torque_nm())
         self.run(settle_time_s)
         n = max(1, round(approach_time_s / self.frame_dt))
         for k in range(1, n + 1):
@@ -189,12 +224,21 @@ class GraspEnv:
         self.run(settle_time_s)
         return self.observe()
 
-    def step(self, motor_command_deg: float) -> Observation:
-        """Command the drive motor to ``motor_command_deg`` (0..180) for one frame; return the group."""
+    def command_motor(self, motor_command_deg: float) -> None:
+        """Set the drive motor's command (0..180 deg) for the frames that follow, without advancing physics."""
         if not 0.0 <= motor_command_deg <= MOTOR_ANGLE_MAX_DEG:
             raise ConfigError(f"motor_command_deg must be in [0, 180], got {motor_command_deg!r}")
         self._motor_cmd_deg = motor_command_deg
         self.data.ctrl[self._act_motor] = math.radians(motor_command_deg)
+
+    @property
+    def motor_command_deg(self) -> float:
+        """The drive motor's current command (deg)."""
+        return self._motor_cmd_deg
+
+    def step(self, motor_command_deg: float) -> Observation:
+        """Command the drive motor to ``motor_command_deg`` (0..180) for one frame; return the group."""
+        self.command_motor(motor_command_deg)
         self._frame()
         return self.observe()
 
@@ -234,7 +278,8 @@ class GraspEnv:
         """Snapshot of the physics (``mj_getState``, ~2 us), the suction state and the commands."""
         state = np.empty(self._state_size)
         mujoco.mj_getState(self.model, self.data, state, _STATE_SPEC)
-        return Snapshot(state, self._cups.vacuum_kpa, self._wrist_target.copy(), self._motor_cmd_deg)
+        return Snapshot(state, self._cups.vacuum_kpa, self._wrist_target.copy(), self._motor_cmd_deg,
+                        self._load.filtered_nm, self._sealed)
 
     def restore_state(self, snap: Snapshot) -> None:
         """Return to a :meth:`save_state` snapshot.
@@ -247,12 +292,14 @@ class GraspEnv:
         self._cups.set_vacuum(snap.vacuum_kpa)
         self._wrist_target[:] = snap.wrist_target
         self._motor_cmd_deg = snap.motor_cmd_deg
+        self._load.filtered_nm = snap.load_filtered_nm
+        self._sealed = snap.sealed
 
     # -- observation -------------------------------------------------------------------------
     def observe(self) -> Observation:
-        """The current data group and ground truth (no physics is advanced)."""
+        """What the hand measures now (no physics is advanced)."""
         d = self.data
-        touch = d.sensordata[self._touch].copy()
+        touch = d.sensordata[self._touch]
         # The encoder reads 0..180 deg; the servo can overshoot its limits by a hair.
         a_deg = min(max(math.degrees(d.qpos[self._motor_qadr]), 0.0), MOTOR_ANGLE_MAX_DEG)
         return Observation(
@@ -261,13 +308,31 @@ class GraspEnv:
             P=self._cups.bits(),
             A_deg=a_deg,
             A_bin=angle_bin(a_deg),
+            L_nm=self._load.read(round(d.time / self.frame_dt)),
             time_s=float(d.time),
+        )
+
+    def privileged(self) -> Privileged:
+        """The ground truth now: for the oracle, the labels and the scoring (never for a policy)."""
+        d = self.data
+        return Privileged(
             object_pos_world=self.probe.object_position(),
             squeeze_force_n=self.probe.squeeze_force(),
             deform_rate=self.probe.deform_rate(),
-            touch_n=touch,
+            touch_n=d.sensordata[self._touch].copy(),
             vacuum_kpa=self._cups.vacuum_kpa,
+            motor_torque_nm=self._motor_load_torque_nm(),
         )
+
+    def _motor_load_torque_nm(self) -> float:
+        """The torque the drive motor holds against (N·m): its tendons' pull, the joint's damping and its limit.
+
+        Not ``actuator_force``: the position servo's velocity gain is integrated implicitly on a rotor of tiny
+        inertia, so that number carries the controller's own damping (~ -1 N·m at the closing speed) rather than
+        the load a current sense would see.
+        """
+        dof = self._motor_dofadr
+        return -float(self.data.qfrc_passive[dof] + self.data.qfrc_constraint[dof])
 
     @property
     def motor_angle_deg(self) -> float:
@@ -289,8 +354,11 @@ class GraspEnv:
         self.physics_s += time.perf_counter() - t0
         if d.time < t_sim:  # MuJoCo resets the data when it meets a bad acceleration
             raise SimulationError(f"{self.spec.name}: simulation unstable at t={t_sim:.3f} s (MuJoCo reset it)")
+        self._load.update(self._motor_load_torque_nm(), float(d.qvel[self._motor_dofadr]), self.frame_dt)
         cups = self._cups
         was_idle = cups.idle
-        cups.update(self.probe.covered_pads(self.sensor_cfg), self.frame_dt, enabled=self.suction)
-        if not (was_idle and cups.idle):
-            d.ctrl[self._act_suction] = cups.suction_level()
+        sealed = tuple(self.probe.covered_pads()) if self.suction else (False,) * N_PADS
+        cups.update(sealed, self.frame_dt, enabled=self.suction)
+        if not (was_idle and cups.idle and not any(self._sealed)):
+            self.probe.seals.apply(cups.suction_level(), sealed, self.hand.suction_gain)
+        self._sealed = sealed

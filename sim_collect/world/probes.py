@@ -1,7 +1,8 @@
 """Reading contacts and ground truth out of a grasp scene's MjData.
 
-The sensor models (suction coverage) and the privileged ground truth (squeeze force, object
-position, cup deform rate, slip relative to the fingertips) all come from here.
+The sensor models (which suction cups seal, :mod:`~graspprim.sim_collect.world.suction_seal`) and the
+privileged ground truth (squeeze force, object position, cup deform rate, slip relative to the fingertips) all
+come from here.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 from graspprim.sim_collect.hand.config import PAD_NAMES
 from graspprim.sim_collect.hand.mjcf import PAD_CONTACT_DIM
 from graspprim.sim_collect.world.scene import CUP_FLEX, OBJECT_BODY
-from graspprim.sim_collect.world.sensors import SensorConfig, pad_coverage
+from graspprim.sim_collect.world.suction_seal import SealConfig, SuctionSeals
 
 
 class ContactProbe:
@@ -25,7 +26,7 @@ class ContactProbe:
         data: its MjData.
     """
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, seal: SealConfig | None = None) -> None:
         self.model, self.data = model, data
         self.pad_geom_ids = np.array([model.geom(f"{p}_pad").id for p in PAD_NAMES])
         # hand_sensors_xml declares the pad and finger contact sensors back to back: read them as slices.
@@ -47,6 +48,9 @@ class ContactProbe:
             self.rim_vert_ids = self._rim_vertices()
         else:
             self.object_body_id = model.body(OBJECT_BODY).id
+        self.seals = SuctionSeals(model, data, self.pad_geom_list, self.pad_sign_list,
+                                  None if self.soft else self.object_body_id,
+                                  self.flex_id if self.soft else None, seal)
 
     def _rim_vertices(self) -> np.ndarray:
         """Indices of the cup's top ring (highest z, on the outer radius) in the rest pose."""
@@ -63,20 +67,16 @@ class ContactProbe:
         _, lx, ly, lz, _, rx, ry, rz = self.data.sensordata[self.finger_block].tolist()
         return 0.5 * (math.sqrt(lx * lx + ly * ly + lz * lz) + math.sqrt(rx * rx + ry * ry + rz * rz))
 
-    def covered_pads(self, cfg: SensorConfig) -> list[bool]:
-        """8 bools: the cups sealed by the object (see :func:`pad_coverage`)."""
+    def covered_pads(self) -> list[bool]:
+        """8 bools: the cups the object seals now (:meth:`SuctionSeals.sealed`, for pads touching it)."""
         d = self.data
         covered = [False] * len(PAD_NAMES)
         if not d.sensordata[self.pad_found].any():  # no pad touches the object: the common case
             return covered
         block = d.sensordata[self.pad_block].reshape(len(PAD_NAMES), PAD_CONTACT_DIM)  # found, force, centroid
-        xmat, xpos = d.geom_xmat, d.geom_xpos
         for i, row in enumerate(block.tolist()):
             if row[0] > 0:
-                g, sign = self.pad_geom_list[i], self.pad_sign_list[i]
-                r = xmat[g].tolist()
-                normal = (sign * r[0], sign * r[3], sign * r[6])  # the link's x axis, pointing at the object
-                covered[i] = pad_coverage(row[1:4], row[4:7], xpos[g].tolist(), normal, cfg)
+                covered[i] = self.seals.sealed(i, row[1:4])
         return covered
 
     # -- ground truth --------------------------------------------------------------------------

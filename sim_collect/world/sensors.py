@@ -7,26 +7,30 @@
   pad is covered by the object and leaks back toward 0 kPa when it is not. The paper says the
   pressure "changes slowly" and reaches -40 kPa "rapidly" once covered; we take tau_cover = 80 ms
   and tau_leak = 150 ms (randomised per execution). P_i = 1 once the vacuum passes 40 kPa.
-  "Covered" is decided from the pad's contacts with the object (see :func:`pad_coverage`), never
-  from a label. The adhesion (suction) force follows the vacuum level.
-* Motor angle A (deg) and its bin floor(A / 5) in 0..35 live in :mod:`hand_config`.
+  "Covered" means the object's surface spans the cup's rim (:mod:`.suction_seal`, rays from the rim),
+  never a label. The suction force follows the vacuum level and acts only between the sealed pad and
+  the object.
+* Drive servo load L (N·m): :mod:`.motor_load`.
+* Motor angle A (deg) and its bin floor(A / 5) in 0..35 live in :mod:`graspprim.sim_collect.hand.config`.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from graspprim.sim_collect.errors import ConfigError
 from graspprim.sim_collect.hand.config import N_PADS
+from graspprim.sim_collect.world.motor_load import MotorLoadConfig
+from graspprim.sim_collect.world.suction_seal import SealConfig
 
 
 @dataclass(frozen=True)
 class SensorConfig:
-    """Parameters of the tactile and suction models.
+    """Parameters of the tactile, suction and motor-load models.
 
     Attributes:
         switch_force_mean_n: nominal operating force of a tactile switch (N).
@@ -35,8 +39,8 @@ class SensorConfig:
         vacuum_threshold_kpa: P_i = 1 once the vacuum passes this (kPa).
         tau_cover_s: time constant of evacuation while covered (s).
         tau_leak_s: time constant of the leak back to ambient when uncovered (s).
-        cover_cos_min: a contact seals the cup only if its normal is within acos(this) of the pad's.
-        cup_radius: radius around the pad centre the contacts' centroid must fall in (m).
+        seal: where a cup seals (:class:`~graspprim.sim_collect.world.suction_seal.SealConfig`).
+        motor_load: the servo load reading (:class:`~graspprim.sim_collect.world.motor_load.MotorLoadConfig`).
     """
 
     switch_force_mean_n: float = 2.55
@@ -45,16 +49,16 @@ class SensorConfig:
     vacuum_threshold_kpa: float = 40.0
     tau_cover_s: float = 0.08
     tau_leak_s: float = 0.15
-    cover_cos_min: float = math.cos(math.radians(25.0))
-    cup_radius: float = 0.008
+    seal: SealConfig = field(default_factory=SealConfig)
+    motor_load: MotorLoadConfig = field(default_factory=MotorLoadConfig)
 
     def __post_init__(self) -> None:
         if not 0 < self.switch_force_tol_n < self.switch_force_mean_n:
             raise ConfigError("SensorConfig.switch_force_tol_n must be in (0, switch_force_mean_n)")
         if not 0 < self.vacuum_threshold_kpa < self.vacuum_supply_kpa:
             raise ConfigError("SensorConfig.vacuum_threshold_kpa must be in (0, vacuum_supply_kpa)")
-        if min(self.tau_cover_s, self.tau_leak_s, self.cup_radius) <= 0:
-            raise ConfigError("SensorConfig time constants and cup_radius must be > 0")
+        if min(self.tau_cover_s, self.tau_leak_s) <= 0:
+            raise ConfigError("SensorConfig time constants must be > 0")
 
 
 def draw_switch_thresholds(cfg: SensorConfig, rng: np.random.Generator) -> np.ndarray:
@@ -122,42 +126,9 @@ class SuctionCups:
         return np.array([v >= threshold for v in self._vacuum], dtype=np.uint8)
 
     def suction_level(self) -> list[float]:
-        """Adhesion control in 0..1, proportional to the vacuum, 8 values.
+        """Suction level in 0..1 (the share of the supply vacuum), 8 values.
 
         The lag keeps the vacuum between 0 and the supply level, so no clipping is needed.
         """
         scale = 1.0 / self.cfg.vacuum_supply_kpa
         return [v * scale for v in self._vacuum]
-
-
-def pad_coverage(
-    net_force_world: Sequence[float],
-    centroid_world: Sequence[float],
-    pad_center_world: Sequence[float],
-    pad_normal_world: Sequence[float],
-    cfg: SensorConfig,
-) -> bool:
-    """Whether the object seals one cup, from its pad's contacts with the object.
-
-    A cup is covered when its pad touches the object with a net force aligned with the pad's
-    normal (pressed on, not dragged along) and the force-weighted centroid of the contacts lies
-    within ``cup_radius`` of the pad centre in the pad plane (a surface spanning the cup, not an
-    edge grazing the pad's rim). Plain floats: this runs for every touching pad at every frame.
-
-    Args:
-        net_force_world: (3,) net contact force on the pad (N).
-        centroid_world: (3,) force-weighted contact centroid (m).
-        pad_center_world: (3,) pad centre (m).
-        pad_normal_world: (3,) unit normal of the pad.
-        cfg: sensor parameters.
-    """
-    fx, fy, fz = net_force_world
-    nx, ny, nz = pad_normal_world
-    px, py, pz = centroid_world
-    cx, cy, cz = pad_center_world
-    ox, oy, oz = px - cx, py - cy, pz - cz
-    mag2 = fx * fx + fy * fy + fz * fz
-    fn = fx * nx + fy * ny + fz * nz
-    on = ox * nx + oy * ny + oz * nz
-    return (mag2 > 0 and fn * fn >= cfg.cover_cos_min**2 * mag2
-            and ox * ox + oy * oy + oz * oz - on * on <= cfg.cup_radius**2)

@@ -51,10 +51,9 @@ def full_run(catalog, models):
     return run_execution(objects, 1, 7, policies, unseen=unseen)
 
 
-def _obs(T=(0,) * 8, a_bin=0, M=3) -> Observation:
+def _obs(T=(0,) * 8, a_bin=0, M=3, L=0.0) -> Observation:
     z = np.zeros(8, dtype=np.uint8)
-    return Observation(M=M, T=np.asarray(T, dtype=np.uint8), P=z, A_deg=5.0 * a_bin, A_bin=a_bin, time_s=0.0,
-                       object_pos_world=np.zeros(3), squeeze_force_n=0.0, deform_rate=1.0, touch_n=z, vacuum_kpa=z)
+    return Observation(M=M, T=np.asarray(T, dtype=np.uint8), P=z, A_deg=5.0 * a_bin, A_bin=a_bin, L_nm=L, time_s=0.0)
 
 
 def test_oracle_is_the_upper_bound(full_run):

@@ -56,18 +56,28 @@ def test_hand_dimensions_fit_the_papers_objects():
     assert hand.finger_length == pytest.approx(0.128)
 
 
+def close_with_truth(env: GraspEnv, target_deg: float) -> tuple[list, list]:
+    """Close like :meth:`GraspEnv.close_to`, also reading the privileged ground truth after every frame."""
+    rate = env.hand.motor_speed_deg_s * env.frame_dt
+    frames, truth = [], []
+    while env.motor_command_deg < target_deg - 1e-9:
+        frames.append(env.step(min(target_deg, env.motor_command_deg + rate)))
+        truth.append(env.privileged())
+    return frames, truth
+
+
 def test_tactile_bits_need_contact_and_pressure_lags_it(catalog):
     env = GraspEnv(find_object(catalog, "tissue_box"), "wrapping", randomization=NEUTRAL)
     first = env.reset()
-    assert first.T.sum() == 0 and first.P.sum() == 0 and first.touch_n.max() == 0.0
-    frames = env.close_to(120.0)
+    assert first.T.sum() == 0 and first.P.sum() == 0 and env.privileged().touch_n.max() == 0.0
+    frames, truth = close_with_truth(env, 120.0)
     t_on = next(i for i, f in enumerate(frames) if f.T.any())
     p_on = next(i for i, f in enumerate(frames) if f.P.any())
-    contact_on = next(i for i, f in enumerate(frames) if f.squeeze_force_n > 0)
-    assert all(f.touch_n.max() == 0.0 for f in frames[:contact_on])  # nothing fires before contact
+    contact_on = next(i for i, t in enumerate(truth) if t.squeeze_force_n > 0)
+    assert all(t.touch_n.max() == 0.0 for t in truth[:contact_on])  # nothing fires before contact
     assert contact_on <= t_on
     assert p_on > contact_on + 1  # the vacuum needs frames to build: the bits lag contact
-    assert frames[p_on].vacuum_kpa.max() >= 40.0 > frames[p_on - 1].vacuum_kpa.max()
+    assert truth[p_on].vacuum_kpa.max() >= 40.0 > truth[p_on - 1].vacuum_kpa.max()
 
 
 def test_closing_well_lifts_a_block_and_open_hand_drops_it(catalog):
@@ -110,8 +120,8 @@ def test_paper_cup_held_gently_stays_round_and_squeezed_hard_is_crushed(catalog)
     assert gentle.max_deform_rate < 1.05
     env = GraspEnv(find_object(catalog, "paper_cup_70"), "wrapping", randomization=NEUTRAL)
     env.reset()
-    frames = env.close_to(110.0)
-    assert frames[-1].squeeze_force_n > find_object(catalog, "paper_cup_70").deformation_force
+    env.close_to(110.0)
+    assert env.privileged().squeeze_force_n > find_object(catalog, "paper_cup_70").deformation_force
     hard = try_hold(env)
     assert hard.outcome == OUTCOME_CRUSH
     assert hard.max_deform_rate > 1.1
