@@ -27,6 +27,7 @@ def _register() -> None:
     from graspprim.features import cli as features_cli
     from graspprim.models import cli as models_cli
     from graspprim.models.evaluation import cli as report_cli
+    from graspprim.models.export import cli as export_cli
     from graspprim.planners import cli as planners_cli
     from graspprim.service import cli as service_cli
     from graspprim.sim_collect.collect import cli as sim_cli
@@ -37,6 +38,7 @@ def _register() -> None:
     app.command("select", help=features_cli.select.__doc__)(features_cli.select)
     app.command("train", help=models_cli.train.__doc__)(models_cli.train)
     app.command("report", help=report_cli.report.__doc__)(report_cli.report)
+    app.command("export", help=export_cli.export.__doc__)(export_cli.export)
     app.command("serve", help=service_cli.serve.__doc__)(service_cli.serve)
     app.command("execute", help=execute_cli.execute.__doc__)(execute_cli.execute)
     app.command("demo", help=demo_cli.demo.__doc__)(demo_cli.demo)

@@ -1,0 +1,143 @@
+"""``graspprim export --format onnx``: a tree or forest artifact as one ONNX graph with its own stop decision.
+
+skl2onnx converts the estimator after ``CurrentGroup`` (so the graph takes exactly the model's inputs, the
+card's column names in its metadata) with ``zipmap=False``; three nodes are appended so the graph answers the
+question the robot asks: output ``stop`` (int64, 1 = stop closing now) is ``p_hold > p_go_on`` for task
+``stop`` (sklearn's argmax, ties to 0) or ``p_hold >= tau`` for task ``hold``; ``p_hold`` (float32) and the
+converter's ``label`` / ``probabilities`` stay. The metadata holds the version, the sha256 of ``model.skops``,
+the task, the decision rule and the input names.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from sklearn.ensemble import RandomForestClassifier
+from sklearn.tree import DecisionTreeClassifier
+
+from graspprim.models.export.errors import ExportError
+from graspprim.models.export.exportable import ExportableModel, load_exportable
+from graspprim.models.export.verify import compare, dataset_design
+
+__all__ = ["ONNX_FILE", "ONNX_SUPPORTED", "OnnxDecider", "check_onnx", "export_onnx"]
+
+ONNX_FILE = "model.onnx"
+#: Models ``--format onnx`` writes (card model name -> final estimator class).
+ONNX_SUPPORTED = {"dt": (DecisionTreeClassifier,), "rf": (RandomForestClassifier,)}
+_OPSET = {"": 17, "ai.onnx.ml": 3}
+#: |p_hold| difference allowed between onnxruntime (float32 sums) and sklearn (float64).
+P_TOLERANCE = 1e-6
+
+
+def _append_decision(onnx_model: Any, model: ExportableModel) -> None:
+    from onnx import TensorProto, helper
+
+    graph = onnx_model.graph
+    one = model.classes.index(1)
+    graph.initializer.append(helper.make_tensor("gp_hold_index", TensorProto.INT64, [1], [one]))
+    nodes = [helper.make_node("Gather", ["probabilities", "gp_hold_index"], ["gp_hold_col"], axis=1),
+             helper.make_node("Squeeze", ["gp_hold_col", "gp_squeeze_axes"], ["p_hold"])]
+    graph.initializer.append(helper.make_tensor("gp_squeeze_axes", TensorProto.INT64, [1], [1]))
+    if model.task == "hold":
+        tau = float(np.float32(model.threshold))
+        graph.initializer.append(helper.make_tensor("gp_tau", TensorProto.FLOAT, [], [tau]))
+        nodes.append(helper.make_node("GreaterOrEqual", ["p_hold", "gp_tau"], ["gp_stop_bool"]))
+    else:
+        graph.initializer.append(helper.make_tensor("gp_go_index", TensorProto.INT64, [1], [1 - one]))
+        nodes += [helper.make_node("Gather", ["probabilities", "gp_go_index"], ["gp_go_col"], axis=1),
+                  helper.make_node("Squeeze", ["gp_go_col", "gp_squeeze_axes"], ["gp_p_go"]),
+                  helper.make_node("Greater", ["p_hold", "gp_p_go"], ["gp_stop_bool"])]
+    nodes.append(helper.make_node("Cast", ["gp_stop_bool"], ["stop"], to=TensorProto.INT64))
+    graph.node.extend(nodes)
+    graph.output.extend([helper.make_tensor_value_info("stop", TensorProto.INT64, [None]),
+                         helper.make_tensor_value_info("p_hold", TensorProto.FLOAT, [None])])
+
+
+def to_onnx(model: ExportableModel) -> Any:
+    """The ONNX ``ModelProto`` of ``model.final`` with the ``stop`` / ``p_hold`` outputs and metadata."""
+    from onnx import checker, helper
+    from skl2onnx import convert_sklearn
+    from skl2onnx.common.data_types import FloatTensorType
+
+    n = len(model.input_names)
+    onx = convert_sklearn(model.final, initial_types=[("features", FloatTensorType([None, n]))],
+                          options={id(model.final): {"zipmap": False}}, target_opset=dict(_OPSET))
+    _append_decision(onx, model)
+    rule = (f"stop = p_hold >= {model.threshold!r} (hold-ability tau)" if model.task == "hold"
+            else "stop = p_hold > 1 - p_hold (sklearn predict)")
+    meta = {"graspprim.model": model.name, "graspprim.task": model.task, "graspprim.version": model.version,
+            "graspprim.sha256": model.sha256, "graspprim.decision": rule,
+            "graspprim.inputs": json.dumps(list(model.input_names))}
+    helper.set_model_props(onx, meta)
+    onx.doc_string = f"graspprim stop decision: {model.name} {model.version}; input 'features' = {n} columns " \
+                     f"{list(model.input_names)}"
+    checker.check_model(onx)
+    return onx
+
+
+class OnnxDecider:
+    """An exported ``model.onnx`` in onnxruntime (one intra-op thread, as a controller would run it).
+
+    Args:
+        path: The ``.onnx`` file.
+    """
+
+    def __init__(self, path: Path) -> None:
+        import onnxruntime as ort
+
+        opts = ort.SessionOptions()
+        opts.intra_op_num_threads = 1
+        opts.inter_op_num_threads = 1
+        self.session = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
+        self.metadata = dict(self.session.get_modelmeta().custom_metadata_map)
+
+    def decide(self, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(stop int64 (n,), p_hold float32 (n,))`` for model inputs float32 (n, n_inputs)."""
+        stop, p = self.session.run(["stop", "p_hold"], {"features": np.asarray(inputs, dtype=np.float32)})
+        return stop, p
+
+
+def export_onnx(folder: Path, out: Path) -> dict[str, Any]:
+    """Write ``out/model.onnx`` (and ``out/export.json``) for the ``dt`` / ``rf`` artifact ``folder``.
+
+    Returns:
+        A summary: version, sha256, inputs, outputs, file size.
+
+    Raises:
+        NotExportableError: a model other than ``dt`` / ``rf`` (the temporal GRU...).
+        ExportError: the converted graph fails ``onnx.checker``.
+    """
+    model = load_exportable(Path(folder), ONNX_SUPPORTED, "ONNX")
+    try:
+        onx = to_onnx(model)
+    except Exception as exc:  # noqa: BLE001 - converter and checker errors become one message
+        raise ExportError(f"{folder}: ONNX conversion failed ({type(exc).__name__}: {exc})") from exc
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / ONNX_FILE).write_bytes(onx.SerializeToString())
+    summary = {"format": "onnx", "model": model.name, "task": model.task, "version": model.version,
+               "sha256": model.sha256, "decision_threshold": model.threshold, "inputs": list(model.input_names),
+               "input": f"features: float32 [n, {len(model.input_names)}]",
+               "outputs": ["label", "probabilities", "stop", "p_hold"], "opset": dict(_OPSET),
+               "file_bytes": (out / ONNX_FILE).stat().st_size, "files": [ONNX_FILE, "export.json"]}
+    (out / "export.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
+
+
+def check_onnx(folder: Path, out: Path, dataset: Path) -> dict[str, Any]:
+    """Compare ``out/model.onnx`` in onnxruntime with the artifact ``folder`` on every group of ``dataset``.
+
+    Returns:
+        :func:`~graspprim.models.export.verify.compare` of the decisions (p_hold within :data:`P_TOLERANCE`).
+
+    Raises:
+        VerificationError: a decision differs on any row.
+    """
+    model = load_exportable(Path(folder), ONNX_SUPPORTED, "ONNX")
+    X, _ = dataset_design(model, dataset)
+    stop, p_hold = model.decide(X)
+    got_stop, got_p = OnnxDecider(Path(out) / ONNX_FILE).decide(X[:, : len(model.input_names)])
+    return compare("ONNX stop", stop, p_hold, got_stop, got_p, p_tolerance=P_TOLERANCE)

@@ -1,0 +1,164 @@
+"""How an exported model's inputs map to a group as the hand measures it, and the rows to check it on.
+
+The card's input names decide the exported signature. Names the group itself gives are derived inside the
+typed entry point ``graspprim_stop(int mode, uint8_t tactile, uint8_t pressure, float angle_deg, ...)``:
+
+======================  ==========================================================================
+input name              computed from the typed arguments
+======================  ==========================================================================
+``M_1``, ``M_2``, ``M_3``  ``mode == k`` (1 fingertip, 2 palm, 3 wrapping)
+``T0`` .. ``T7``        bit i of ``tactile`` (bit 0, the least significant, is ``T0``)
+``P0`` .. ``P7``        bit i of ``pressure`` (1 = the cup's vacuum passed -40 kPa)
+``A_bin``               ``floor(angle_deg / 5)`` clipped to 0..35, as the collector and the service bin it
+``A_deg``               ``angle_deg`` itself
+======================  ==========================================================================
+
+Every other name (e.g. the motor load ``L_Nm`` and its bin ``L_bin`` of an input set with load) becomes one
+more ``float`` argument after ``angle_deg``, named after the column, in card order: the caller passes the value
+exactly as the design matrix holds it. Inputs that come from earlier groups (``lag{j}_*``) have no typed form;
+such a model is exported through the generic ``float features[N]`` entry point only.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from graspprim.models.export.errors import ExportError
+from graspprim.sim_collect.hand.config import ANGLE_BIN_DEG, N_ANGLE_BINS
+
+__all__ = ["TYPED_ARGUMENTS", "GroupSignature", "angle_bins", "design_inputs", "group_signature", "typed_inputs",
+           "typed_table"]
+
+TYPED_ARGUMENTS = ("mode", "tactile", "pressure", "angle_deg")
+_BIT = re.compile(r"^([TP])([0-7])$")
+_MODE = re.compile(r"^M_([123])$")
+_IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+@dataclass(frozen=True)
+class GroupSignature:
+    """The typed entry point of one input list.
+
+    Attributes:
+        names: The model's input names, in order.
+        extras: The names passed as extra ``float`` arguments after ``angle_deg`` (card order).
+    """
+
+    names: tuple[str, ...]
+    extras: tuple[str, ...]
+
+    def c_expression(self, name: str) -> str:
+        """C99 expression (``float``) of input ``name`` from the typed arguments."""
+        if m := _MODE.match(name):
+            return f"(mode == {m.group(1)} ? 1.0f : 0.0f)"
+        if b := _BIT.match(name):
+            arg = "tactile" if b.group(1) == "T" else "pressure"
+            return f"(float)(({arg} >> {b.group(2)}) & 1u)"
+        if name == "A_bin":
+            return "(float)graspprim_angle_bin(angle_deg)"
+        if name == "A_deg":
+            return "angle_deg"
+        return name
+
+    def c_parameters(self) -> str:
+        """The typed entry point's parameter list."""
+        return ", ".join(["int mode", "uint8_t tactile", "uint8_t pressure", "float angle_deg",
+                          *(f"float {e}" for e in self.extras)])
+
+
+def _derived(name: str) -> bool:
+    return bool(_MODE.match(name) or _BIT.match(name) or name in ("A_bin", "A_deg"))
+
+
+def group_signature(names: tuple[str, ...]) -> GroupSignature | None:
+    """The typed entry point of ``names``, or ``None`` when some input comes from an earlier group (``lag*``).
+
+    Raises:
+        ExportError: an extra input name is not a C identifier or clashes with a typed argument.
+    """
+    if any(n.startswith("lag") for n in names):
+        return None
+    extras = tuple(n for n in names if not _derived(n))
+    for e in extras:
+        if not _IDENT.match(e) or e in TYPED_ARGUMENTS or e.startswith("graspprim_"):
+            raise ExportError(f"input {e!r} cannot be a C argument name (expected an identifier other than "
+                              f"{list(TYPED_ARGUMENTS)})")
+    return GroupSignature(names=tuple(names), extras=extras)
+
+
+def angle_bins(angle_deg: np.ndarray) -> np.ndarray:
+    """``floor(A / 5)`` clipped to 0..35 (int64), the rule of ``sim_collect.hand.config.angle_bin``."""
+    a = np.maximum(np.asarray(angle_deg, dtype=np.float64), 0.0)
+    return np.minimum(np.floor_divide(a, ANGLE_BIN_DEG), N_ANGLE_BINS - 1).astype(np.int64)
+
+
+def design_inputs(groups: pd.DataFrame, card: dict) -> np.ndarray:
+    """The design matrix (n, len(features)) float32 a model with this card was trained on.
+
+    The card's input set (``inputs``; absent means the paper's) is rebuilt with
+    :func:`graspprim.models.features.design_matrix` itself when its column names equal the card's ``features``;
+    otherwise each current-group feature is read from the ``groups`` column of the same name. Rows follow
+    ``groups`` sorted by episode and group.
+
+    Raises:
+        ExportError: a feature has neither rule (naming it).
+    """
+    from graspprim.models.features import design_matrix, feature_names
+
+    features, history = list(card["features"]), int(card.get("history") or 0)
+    df = groups.sort_values(["episode_index", "group_index"], kind="stable").reset_index(drop=True)
+    if card.get("inputs") is None and features == feature_names(history):
+        return design_matrix(df, history)[0]
+    if card.get("inputs") is not None:  # an input set beyond the paper's (e.g. paper+load, L binned for the tree)
+        binned = any(f == "L_bin" for f in features)
+        if features == feature_names(history, card["inputs"], binned):
+            return design_matrix(df, history, card["inputs"], binned)[0]
+    cols = []
+    for name in features:
+        if m := _MODE.match(name):
+            cols.append((df["M"].to_numpy(np.int64) == int(m.group(1))).astype(np.float32))
+        elif name in df.columns:
+            cols.append(df[name].to_numpy(np.float32))
+        else:
+            raise ExportError(f"cannot rebuild input {name!r} from the dataset's groups (columns: "
+                              f"{list(df.columns)[:12]}...)")
+    return np.stack(cols, axis=1).astype(np.float32)
+
+
+def typed_table(groups: pd.DataFrame, signature: GroupSignature) -> np.ndarray:
+    """Typed arguments per group (n, 4 + extras) float64: mode, tactile mask, pressure mask, angle_deg, extras.
+
+    Rows follow ``groups`` sorted by episode and group, as :func:`design_inputs`.
+    """
+    df = groups.sort_values(["episode_index", "group_index"], kind="stable").reset_index(drop=True)
+    weights = 1 << np.arange(8)
+    tactile = (df[[f"T{i}" for i in range(8)]].to_numpy(np.float64) >= 0.5) @ weights
+    pressure = (df[[f"P{i}" for i in range(8)]].to_numpy(np.float64) >= 0.5) @ weights
+    angle = df["A_deg"].to_numpy(np.float32).astype(np.float64)
+    extras = [df[e].to_numpy(np.float32).astype(np.float64) for e in signature.extras]
+    return np.stack([df["M"].to_numpy(np.float64), tactile, pressure, angle, *extras], axis=1)
+
+
+def typed_inputs(table: np.ndarray, signature: GroupSignature) -> np.ndarray:
+    """The model inputs (n, len(names)) float32 that the typed arguments ``table`` encode (the Python side of
+    the typed entry point)."""
+    mode, tactile, pressure = (table[:, i].astype(np.int64) for i in range(3))
+    angle = table[:, 3].astype(np.float32)
+    extra_of = {e: table[:, 4 + i] for i, e in enumerate(signature.extras)}
+    cols = []
+    for name in signature.names:
+        if m := _MODE.match(name):
+            cols.append(mode == int(m.group(1)))
+        elif b := _BIT.match(name):
+            cols.append(((tactile if b.group(1) == "T" else pressure) >> int(b.group(2))) & 1)
+        elif name == "A_bin":
+            cols.append(angle_bins(angle))
+        elif name == "A_deg":
+            cols.append(angle)
+        else:
+            cols.append(extra_of[name])
+    return np.stack(cols, axis=1).astype(np.float32)
