@@ -30,6 +30,7 @@ def _register() -> None:
     from graspprim.models.export import cli as export_cli
     from graspprim.planners import cli as planners_cli
     from graspprim.service import cli as service_cli
+    from graspprim.sim_collect.collect import catalog_cli
     from graspprim.sim_collect.collect import cli as sim_cli
     from graspprim.sim_collect.execute import cli as execute_cli
 
@@ -43,6 +44,7 @@ def _register() -> None:
     app.command("execute", help=execute_cli.execute.__doc__)(execute_cli.execute)
     app.command("demo", help=demo_cli.demo.__doc__)(demo_cli.demo)
     app.add_typer(dataset_cli.app, name="dataset", help="Inspect a collected dataset (info).")
+    app.add_typer(catalog_cli.app, name="catalog", help="Bring your own objects: import meshes/URDFs, check a catalog.")
     app.add_typer(planners_cli.app, name="plan", help="Run a geometric planner of papers 000-003 (--json).")
 
 

@@ -1,0 +1,96 @@
+"""``graspprim catalog import`` and ``graspprim catalog check``: bring your own objects.
+
+``import`` turns OBJ/STL/PLY meshes and URDF files into a catalog YAML (reading, extents and mass only: fast).
+``check`` compiles every object of a catalog, decomposing each non-convex mesh into convex parts the first time
+(a progress bar with the time per object; the parts are cached), rests it on the table, and prints its
+extents, mass, collision parts and the primitive the paper's width/thickness rule would choose. It lives in
+the collection package because the rule comes from :mod:`graspprim.features`, which the world layer may not
+import.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import typer
+
+app = typer.Typer(no_args_is_help=True, add_completion=False,
+                  help="Build a catalog from your meshes (import) and compile and inspect one (check).")
+
+
+@app.command("import")
+def import_(
+    paths: list[Path] = typer.Argument(..., help="Mesh (.obj, .stl, .ply) or .urdf files."),
+    out: Path = typer.Option(..., "--out", help="The catalog YAML to write (mesh paths are stored relative to it)."),
+    mass_kg: float = typer.Option(None, "--mass-kg", help="Mass of every object (kg); overrides a URDF's mass."),
+    density: float = typer.Option(None, "--density",
+                                  help="Mass from the mesh's volume at this density (kg/m^3); needs closed meshes."),
+    friction: float = typer.Option(None, "--friction", help="Sliding friction (default: the URDF's, else 0.5)."),
+    scale: float = typer.Option(1.0, "--scale", help="File units to metres, e.g. 0.001 for meshes in mm."),
+    category: str = typer.Option("mesh", "--category", help="Category of the objects in reports."),
+) -> None:
+    """Build a catalog YAML from mesh or URDF files: extents and mass, no decomposition (run `catalog check`)."""
+    from graspprim.sim_collect.world.catalog import load_catalog
+    from graspprim.sim_collect.world.catalog_import import ImportOptions, import_objects, write_catalog
+
+    t0 = time.perf_counter()
+    options = ImportOptions(mass_kg=mass_kg, density_kg_m3=density, friction=friction, scale=scale,
+                            category=category)
+    entries = import_objects(paths, out, options)
+    write_catalog(entries, out, paths)
+    objects = load_catalog(out)  # the written catalog must load: the same checks as every command's
+    for obj in objects:
+        mm = " x ".join(f"{1000 * e:.0f}" for e in obj.extents())
+        typer.echo(f"  {obj.name:<24} {mm:>18} mm  {1000 * obj.mass:8.1f} g  mu {obj.friction:.2f}")
+    typer.echo(f"wrote {out}: {len(objects)} object(s) in {time.perf_counter() - t0:.2f} s; "
+               f"next: graspprim catalog check {out}")
+
+
+@app.command("check")
+def check(
+    catalog: Path = typer.Argument(..., help="Catalog YAML to check (e.g. sim_collect/objects/household.yaml)."),
+    settle_s: float = typer.Option(0.5, "--settle-s", min=0.0, help="Time each object rests on the table (s)."),
+) -> None:
+    """Compile every object (decomposing meshes once, cached), rest it on the table, print extents, mass and
+    the rule's primitive; exit 1 if any object raises a MuJoCo warning or does not rest."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.table import Table
+
+    from graspprim.sim_collect.collect.rule import rule_primitive
+    from graspprim.sim_collect.world.catalog import load_catalog
+    from graspprim.sim_collect.world.catalog_check import check_object
+
+    t0 = time.perf_counter()
+    objects = load_catalog(catalog)
+    console = Console(width=None if Console().is_terminal else 132)
+    rows = []
+    columns = (TextColumn("checking {task.fields[object]:<20}"), BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn())
+    with Progress(*columns, console=console) as progress:
+        task = progress.add_task("check", total=len(objects), object="")
+        for obj in objects:
+            progress.update(task, object=obj.name)
+            start = time.perf_counter()
+            result = check_object(obj, settle_s=settle_s)
+            seconds = time.perf_counter() - start
+            parts = ("cached" if result.from_cache else f"{result.decompose_s:.1f} s") if obj.shape == "mesh" else "-"
+            progress.console.print(f"  {obj.name}: {seconds:.2f} s ({result.collision}, {result.n_parts} part(s), "
+                                   f"decomposition {parts})")
+            rows.append((obj, result, rule_primitive(obj)))
+            progress.advance(task)
+    table = Table(title=f"{catalog}: {len(objects)} object(s)")
+    for name in ("object", "category", "extents (mm)", "mass (g)", "collision", "parts", "primitive", "rest",
+                 "status"):
+        table.add_column(name)
+    for obj, result, primitive in rows:
+        table.add_row(obj.name, obj.category, " x ".join(f"{1000 * e:.0f}" for e in result.extents_m),
+                      f"{1000 * result.mass_kg:.1f}", result.collision, str(result.n_parts), primitive,
+                      f"{1000 * result.rest_drift_m:.1f} mm / {result.rest_tilt_deg:.1f} deg",
+                      "ok" if result.ok else f"[red]{result.problem}[/red]")
+    console.print(table)
+    bad = [r.name for _, r, _ in rows if not r.ok]
+    console.print(f"{len(rows) - len(bad)}/{len(rows)} ok in {time.perf_counter() - t0:.1f} s")
+    if bad:
+        raise typer.Exit(1)
