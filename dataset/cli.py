@@ -1,9 +1,10 @@
-"""``graspprim dataset``: inspect a dataset on disk.
+"""``graspprim dataset``: inspect a dataset on disk, or import the paper's tabular data groups.
 
 Examples::
 
-    graspprim dataset info out/ds            # a table: episodes, frames, groups, positives, outcomes
+    graspprim dataset info out/ds            # a table: episodes, frames, groups, positives, outcomes, notes
     graspprim dataset info out/ds --json     # the same numbers as JSON
+    graspprim dataset import-csv hand.csv --out out/hand    # CSV rows {M, T, P, A[, L], label} -> LeRobot v3.0
 """
 
 from __future__ import annotations
@@ -21,15 +22,15 @@ from graspprim.dataset.schema import OUTCOME_NAMES
 
 PAPER_GROUPS, PAPER_POSITIVES = 3132, 592  # paper 004, Table III
 
-__all__ = ["app", "info", "print_summary", "summarize"]
+__all__ = ["app", "import_csv_command", "info", "print_summary", "summarize"]
 
-app = typer.Typer(help="Inspect graspprim datasets (LeRobot v3.0 layout).", no_args_is_help=True,
+app = typer.Typer(help="Inspect datasets (LeRobot v3.0 layout) and import CSV data groups.", no_args_is_help=True,
                   add_completion=False, pretty_exceptions_enable=False)
 
 
 @app.callback()
 def _group() -> None:
-    """Inspect graspprim datasets (LeRobot v3.0 layout)."""
+    """Inspect datasets (LeRobot v3.0 layout) and import CSV data groups."""
 
 
 def _outcomes(groups, by: str) -> dict[str, dict[str, int]]:
@@ -50,17 +51,19 @@ def summarize(root: Path) -> dict[str, Any]:
 
     Returns:
         ``episodes, frames, groups`` (paper-style, see :func:`~graspprim.dataset.groups.groups_view`),
-        ``positives`` (``stop = 1`` groups and frames, with their shares), ``episodes_with_hold``, and group
-        outcome counts per primitive and per object category.
+        ``positives`` (``stop = 1`` groups and frames, with their shares), ``episodes_with_hold``, group
+        outcome counts per primitive and per object category, ``schema_version`` (graspprim schema that wrote
+        it, ``None`` for another writer), ``has_motor_load`` and ``notes`` (derived, absent and ignored
+        features: see :mod:`graspprim.dataset.contract`).
 
     Raises:
         DatasetFormatError: if the dataset is missing or off-schema.
     """
     from graspprim.dataset.groups import groups_view  # pandas: only when a dataset is read
-    from graspprim.dataset.reader import load_frames, read_info
+    from graspprim.dataset.reader import read_dataset
 
-    info = read_info(root)
-    frames = load_frames(root)
+    view = read_dataset(root)
+    info, frames = view.info, view.frames
     groups = groups_view(frames)
     pos_frames, pos_groups = int(frames["stop"].sum()), int(groups["stop"].sum())
     return {
@@ -78,6 +81,9 @@ def summarize(root: Path) -> dict[str, Any]:
         "episodes_with_hold": int(groups.groupby("episode_index")["stop"].max().sum()),
         "outcomes_by_primitive": _outcomes(groups, "primitive"),
         "outcomes_by_category": _outcomes(groups, "category"),
+        "schema_version": view.plan.schema_version,
+        "has_motor_load": view.has_load,
+        "notes": list(view.notes),
     }
 
 
@@ -97,7 +103,12 @@ def info(
     directory: Path = typer.Argument(..., help="Dataset folder (holds meta/info.json)."),
     as_json: bool = typer.Option(False, "--json", help="Print JSON instead of tables."),
 ) -> None:
-    """Episodes, frames, paper-style groups, positives (stop = 1) and outcomes per primitive and category."""
+    """Episodes, frames, paper-style groups, positives (stop = 1) and outcomes per primitive and category.
+
+    Reads any LeRobot v3.0 dataset whose observation.state names M, T0..T7, P0..P7, A_deg (any writer); the
+    notes say what was computed (the angle bin), what the dataset lacks (motor load, privileged ground truth)
+    and which of its features graspprim ignores (cameras, actions).
+    """
     try:
         summary = summarize(directory)
     except DatasetError as exc:
@@ -119,5 +130,38 @@ def print_summary(summary: dict[str, Any]) -> None:
     console.print(f"positives (stop = 1): {pos['groups']} groups ({pos['group_share']:.1%}; paper "
                   f"{PAPER_POSITIVES}/{PAPER_GROUPS} = {PAPER_POSITIVES / PAPER_GROUPS:.1%}), "
                   f"{pos['frames']} frames ({pos['frame_share']:.2%})")
+    for note in summary.get("notes", []):
+        console.print(f"note: {note}", soft_wrap=True)
     console.print(_table("group outcomes per primitive", summary["outcomes_by_primitive"], "primitive"))
     console.print(_table("group outcomes per object category", summary["outcomes_by_category"], "category"))
+
+
+@app.command("import-csv")
+def import_csv_command(
+    file: Path = typer.Argument(..., help="CSV with a header: M, T (8 chars of 0/1) or T0..T7, P or P0..P7, A "
+                                         "(degrees), optional L (N·m), stop and/or outcome, optional episode, "
+                                         "object, category."),
+    out: Path = typer.Option(..., "--out", help="Dataset folder to create (must not exist, or be empty)."),
+    fps: int = typer.Option(100, "--fps", min=1, help="Nominal frame rate written (one CSV row = one frame)."),
+    default_object: str = typer.Option(None, "--object", help="Object of rows without an object column "
+                                       "(default: the file's stem)."),
+    default_category: str = typer.Option("unknown", "--category", help="Category of rows without a category "
+                                         "column."),
+) -> None:
+    """Import the paper's tabular data groups (one row per group) into a LeRobot v3.0 dataset.
+
+    Rows with the same `episode` value form one execution; without that column an execution runs up to and
+    including a row with stop = 1. Every bad row is reported by its line number and nothing is written (the
+    dataset is built beside --out and renamed into place at the end).
+    """
+    from graspprim.dataset.import_csv import CsvImportConfig, import_csv
+
+    config = CsvImportConfig(fps=fps, default_object=default_object, default_category=default_category)
+    try:
+        result = import_csv(file, out, config)
+    except DatasetError as exc:
+        typer.secho(f"error: {exc}", fg=typer.colors.RED, err=True)
+        raise typer.Exit(2) from exc
+    typer.echo(f"wrote {result.out}: {result.episodes} executions, {result.rows} data groups")
+    for note in result.notes:
+        typer.echo(f"note: {note}")

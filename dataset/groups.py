@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from graspprim.dataset.errors import DatasetFormatError
-from graspprim.dataset.schema import OUTCOME_HOLD, STATE_NAMES
+from graspprim.dataset.schema import LOAD_NAME, OUTCOME_HOLD, STATE_NAMES
 
 __all__ = ["GROUP_KEY_COLUMNS", "groups_view"]
 
@@ -41,7 +41,9 @@ def groups_view(frames: pd.DataFrame) -> pd.DataFrame:
         One row per group, in episode then time order: ``episode_index, group_index`` (0-based within the
         episode), ``frame_start`` (frame_index of its first frame), ``n_frames``, the key columns ``M,
         T0..T7, P0..P7, A_bin`` as int64 (switches thresholded at 0.5), ``A_deg`` of the first frame,
-        ``stop`` (max), ``outcome`` (first), plus ``object, category, primitive, task`` when present.
+        ``L_Nm`` of the first frame when the frames have it (float32, N·m), ``outcome`` (first), ``stop``
+        (1 at the episode's first group whose outcome is hold), plus ``object, category, primitive, task``
+        when present.
         ``len(result)`` is the paper-style group count.
 
     Raises:
@@ -71,6 +73,8 @@ def groups_view(frames: pd.DataFrame) -> pd.DataFrame:
     for j, name in enumerate(GROUP_KEY_COLUMNS):
         out[name] = keys[first, j]
     out["A_deg"] = df["A_deg"].to_numpy()[first]
+    if LOAD_NAME in df.columns:
+        out[LOAD_NAME] = df[LOAD_NAME].to_numpy()[first]
     outcome = df["outcome"].to_numpy(np.int64)[first]
     out["outcome"] = outcome
     holds = pd.Series(outcome == OUTCOME_HOLD)

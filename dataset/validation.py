@@ -12,12 +12,13 @@ from graspprim.dataset.errors import EpisodeRecordError
 from graspprim.dataset.schema import (
     EPISODE_FEATURES,
     GEOMETRY_KEYS,
+    MOTOR_LOAD_FEATURE,
     N_ANGLE_BINS,
     REQUIRED_META_KEYS,
     EpisodeRecord,
 )
 
-__all__ = ["check_episode_record"]
+__all__ = ["check_episode_record", "first_out_of_range"]
 
 # Bookkeeping keys a caller may pass along; they must agree with what the writer computes and are dropped.
 _TOLERATED = ("timestamp", "frame_index", "episode_index")
@@ -42,12 +43,25 @@ def _check_array(ep: int, name: str, value: Any, n: int | None) -> np.ndarray:
     if n is not None and arr.shape[0] != n:
         raise EpisodeRecordError(
             f"episode {ep}: feature '{name}' has {arr.shape[0]} frames, 'observation.state' has {n}")
-    if want.kind == "f" and not name.startswith("privileged.") and not np.isfinite(arr).all():
-        raise EpisodeRecordError(f"episode {ep}: feature '{name}' holds NaN or inf (only privileged.* may)")
+    if want.kind == "f" and not name.startswith("privileged."):
+        nan_ok = name == MOTOR_LOAD_FEATURE  # NaN in every frame: no load sensor (checked with the ranges)
+        if not (np.isfinite(arr) | (nan_ok & np.isnan(arr))).all():
+            raise EpisodeRecordError(f"episode {ep}: feature '{name}' holds NaN or inf (only privileged.* may, "
+                                     f"and {MOTOR_LOAD_FEATURE} NaN in every frame)")
     return np.ascontiguousarray(arr)
 
 
-def _check_ranges(ep: int, cols: dict[str, np.ndarray]) -> None:
+def first_out_of_range(cols: dict[str, np.ndarray]) -> tuple[str, str, Any, int] | None:
+    """The first value outside the schema's ranges, shared by the writer's checks and the reader's.
+
+    Args:
+        cols: ``observation.state`` (``(n, >= 18)``, columns in ``STATE_NAMES`` order), ``observation.angle_bin``,
+            ``label.stop``, ``label.outcome`` (each ``(n, 1)`` or ``(n,)``).
+
+    Returns:
+        ``(what, allowed, value, row)`` naming the entry (e.g. ``"observation.state[M]"``), the allowed values,
+        the first bad value and its row, or ``None`` when every value is in range.
+    """
     state = cols["observation.state"]
     checks = [
         ("observation.state[M]", state[:, 0], lambda v: np.isin(v, (1.0, 2.0, 3.0)), "in {1, 2, 3}"),
@@ -61,8 +75,20 @@ def _check_ranges(ep: int, cols: dict[str, np.ndarray]) -> None:
     for label, values, good, what in checks:
         bad = ~good(values)
         if bad.any():
-            first = values[bad].ravel()[0]
-            raise EpisodeRecordError(f"episode {ep}: {label} must be {what}, got {first!r}")
+            row = int(np.argwhere(bad)[0][0])
+            return label, what, values[bad].ravel()[0], row
+    return None
+
+
+def _check_ranges(ep: int, cols: dict[str, np.ndarray]) -> None:
+    bad = first_out_of_range(cols)
+    if bad is not None:
+        label, what, value, _ = bad
+        raise EpisodeRecordError(f"episode {ep}: {label} must be {what}, got {value!r}")
+    load = cols.get(MOTOR_LOAD_FEATURE)
+    if load is not None and np.isnan(load).any() and not np.isnan(load).all():
+        raise EpisodeRecordError(f"episode {ep}: {MOTOR_LOAD_FEATURE} holds NaN in some frames only; it is either "
+                                 "a reading in every frame or NaN in every frame (a hand without a load sensor)")
 
 
 def _check_meta(ep: int, task: Any, meta: Any) -> dict[str, Any]:
