@@ -19,6 +19,7 @@ in that process). ``--realtime-priority N`` runs the event loop under ``SCHED_FI
 from __future__ import annotations
 
 import gc
+import logging
 import os
 from pathlib import Path
 
@@ -88,6 +89,8 @@ def serve(
         reasons = "; ".join(": ".join([*map(str, e["loc"]), e["msg"].removeprefix("Value error, ")])
                             for e in exc.errors(include_url=False))
         raise ConfigError(f"invalid settings: {reasons}") from None
+    # The service's own warnings (e.g. --allow-unauthenticated) in uvicorn's format, before uvicorn starts.
+    logging.basicConfig(format="%(levelname)s:  %(message)s", level=logging.WARNING)
     app = create_app(settings)
     # Everything loaded so far (sklearn, torch, the models) lives for the whole process: move it out of the
     # collector's generations so a full collection never walks it in the middle of a 1 kHz stream.

@@ -90,8 +90,9 @@ def free_port() -> int:
 
 
 def start_server(models: Path, port: int, *, env: dict[str, str] | None = None, api_key_env: str | None = None,
-                 extra_args: tuple[str, ...] = (), timeout: float = 60.0):
-    """Start ``python -m graspprim.service.cli --models models --port port`` on 127.0.0.1 and wait for health.
+                 extra_args: tuple[str, ...] = (), timeout: float = 60.0, host: str = "127.0.0.1"):
+    """Start ``python -m graspprim.service.cli --models models --host host --port port`` and wait until
+    ``/v1/health`` answers on 127.0.0.1 (so ``host`` must include loopback, e.g. ``0.0.0.0``).
 
     Returns:
         The ``subprocess.Popen``; stop it with ``proc.terminate(); proc.wait()``.
@@ -105,7 +106,7 @@ def start_server(models: Path, port: int, *, env: dict[str, str] | None = None, 
     import sys
     import time
 
-    cmd = [sys.executable, "-m", "graspprim.service.cli", "--models", str(models), "--host", "127.0.0.1",
+    cmd = [sys.executable, "-m", "graspprim.service.cli", "--models", str(models), "--host", host,
            "--port", str(port)]
     if api_key_env:
         cmd += ["--api-key-env", api_key_env]
