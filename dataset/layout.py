@@ -6,9 +6,14 @@
       meta/info.json                                 codebase_version v3.0, fps, totals, features, path templates
       meta/stats.json                                per-feature min/max/mean/std/count/q01..q99 over all frames
       meta/tasks.parquet                             task string (pandas index) -> task_index
-      meta/episodes/chunk-000/file-000.parquet       one row per episode: LeRobot columns + stats/* + graspprim/*
+      meta/episodes/chunk-000/file-000.parquet       one row per episode: LeRobot columns + stats/* + graspprim/*;
+                                                     more files by size, like the data files
       data/chunk-000/file-000.parquet                frames of many episodes, sorted by index; more files by size
-      staging/episode_000000.parquet                 graspprim only: the durable per-episode record (see staging)
+                                                     (only the last one is ever rewritten: the writer appends)
+      staging/episode_000123.parquet                 graspprim only: the durable record of an episode that is not
+                                                     consolidated yet (see staging); removed once it is
+      staging/writer_state_000123.json               graspprim only: the append-only writer's state for the
+                                                     committed info.json (see append_state)
 """
 
 from __future__ import annotations

@@ -10,12 +10,12 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from graspprim.dataset.columns import column_from_array, hf_schema_metadata
+from graspprim.dataset.columns import arrow_type, column_from_array, hf_schema_metadata
 from graspprim.dataset.schema import BOOKKEEPING_FEATURES, EPISODE_FEATURES, FEATURES, GEOMETRY_KEYS
 from graspprim.dataset.staging import StagedEpisode
 from graspprim.dataset.stats import constant_stats, episode_stats_columns, range_stats
 
-__all__ = ["EpisodePlacement", "GP", "episode_stats", "episodes_table", "frame_table", "tasks_table"]
+__all__ = ["EpisodePlacement", "GP", "episode_stats", "episodes_table", "frame_schema", "frame_table", "tasks_table"]
 
 GP = "graspprim/"  # prefix of the graspprim columns in meta/episodes (LeRobot ignores columns it does not know)
 META_COLUMNS = ("object", "category", "primitive", "seed", "draw")
@@ -60,9 +60,14 @@ def frame_table(ep: StagedEpisode, from_index: int, task_index: int, fps: int) -
     }
     arrays = [ep.table.column(name) for name in EPISODE_FEATURES]
     arrays += [column_from_array(book[name], spec) for name, spec in BOOKKEEPING_FEATURES.items()]
-    schema = pa.schema([pa.field(name, arr.type) for name, arr in zip(FEATURES, arrays, strict=True)],
-                       metadata=hf_schema_metadata(FEATURES))
-    return pa.Table.from_arrays(arrays, schema=schema)
+    return pa.Table.from_arrays(arrays, schema=frame_schema())
+
+
+def frame_schema() -> pa.Schema:
+    """Schema of the data files: every :data:`FEATURES` column in its LeRobot Arrow type, with the ``huggingface``
+    metadata ``datasets`` expects."""
+    return pa.schema([pa.field(name, arrow_type(spec)) for name, spec in FEATURES.items()],
+                     metadata=hf_schema_metadata(FEATURES))
 
 
 def episode_stats(placement: EpisodePlacement) -> dict[str, dict[str, np.ndarray]]:

@@ -1,4 +1,4 @@
-"""The dataset writer: durable per-episode staging plus idempotent consolidation into LeRobot v3.0 files.
+"""The dataset writer: durable per-episode staging plus append-only consolidation into LeRobot v3.0 files.
 
 Typical use by the collection loop::
 
@@ -13,13 +13,20 @@ Typical use by the collection loop::
 Guarantees:
     * ``add_episode`` writes one staging file atomically (temp + fsync + ``os.replace``); many processes may
       call it at once for different episodes. Only one process may call ``consolidate`` at a time.
-    * ``consolidate`` writes the data files first, then ``meta/episodes``, ``meta/tasks.parquet``,
-      ``meta/stats.json`` and ``meta/info.json`` last, each atomically. Episodes are only ever appended in
-      index order, so a kill at any instant leaves every file parseable and the state described by the
-      (old or new) ``info.json`` loadable.
-    * The consolidated files are a pure function of the staged episodes ``0..k-1`` (sorted; fixed Parquet
-      options; canonical JSON; exact numpy statistics): a killed-and-resumed run gives byte-identical files
-      to a straight one.
+    * ``consolidate`` is append-only: it reads only the newly staged episodes, appends them to the open (last)
+      data file and ``meta/episodes`` file, starts a new file where LeRobot's size rule says the open one is
+      full, and never rewrites a closed file. Its cost is that of the new episodes plus one open file of each
+      kind; its memory is bounded by one open file (``data_files_size_in_mb``), not by the dataset.
+    * Files are written data first, then ``meta/episodes``, ``meta/tasks.parquet``, ``meta/stats.json``, the
+      writer's state (:mod:`~graspprim.dataset.append_state`) and ``meta/info.json`` last, each atomically.
+      ``info.json`` is the commit point: a kill at any instant leaves every file parseable and the state it
+      describes loadable; the next ``consolidate`` reopens the state of that ``info.json`` and redoes the rest.
+    * The consolidated files are a pure function of the staged episodes ``0..k-1``: file boundaries follow
+      from the episodes' sizes alone, and ``meta/stats.json`` is merged episode by episode in index order
+      (:class:`~graspprim.dataset.stats.StatsAccumulator`), so neither the consolidation cadence, the worker
+      count nor a kill and ``--resume`` changes a byte.
+    * Once committed, the staging files of consolidated episodes are removed (the dataset is their durable
+      record); :meth:`completed_episodes` counts ``0..k-1`` from ``info.json`` plus what is still staged.
     * LeRobot addresses episodes by position, so only the contiguous prefix ``0..k-1`` of staged episodes is
       consolidated; staged episodes after a gap are kept durable and reported as ``pending``.
 """
@@ -32,9 +39,9 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import pyarrow as pa
 
+from graspprim.dataset.append_state import AppendState, OpenFile, load_state, remove_states, write_state
 from graspprim.dataset.atomic import TMP_MARK, atomic_write_json, atomic_write_parquet
 from graspprim.dataset.columns import array_from_column
 from graspprim.dataset.errors import DatasetError, DatasetFormatError
@@ -50,27 +57,36 @@ from graspprim.dataset.layout import (
 )
 from graspprim.dataset.reader import read_info
 from graspprim.dataset.schema import FEATURES, EpisodeRecord
-from graspprim.dataset.staging import STAGING_DIR, StagedEpisode, read_header, read_staged, scan_staging, write_staged
-from graspprim.dataset.stats import feature_stats, stats_to_json
-from graspprim.dataset.tables import EpisodePlacement, episodes_table, frame_table, tasks_table
+from graspprim.dataset.staging import STAGING_DIR, read_header, read_staged, scan_staging, write_staged
+from graspprim.dataset.stats import StatsAccumulator, stats_to_json
+from graspprim.dataset.tables import (
+    EpisodePlacement,
+    episode_stats,
+    episodes_table,
+    frame_schema,
+    frame_table,
+    tasks_table,
+)
 from graspprim.dataset.validation import check_episode_record
 
 __all__ = ["ConsolidationReport", "DatasetWriter"]
 
 log = logging.getLogger(__name__)
 _TMP_PID = re.compile(re.escape(TMP_MARK) + r"(\d+)$")
+_MB = 1024 * 1024
 
 
 @dataclass(frozen=True)
 class ConsolidationReport:
-    """What one :meth:`DatasetWriter.consolidate` call wrote.
+    """What one :meth:`DatasetWriter.consolidate` call did.
 
     Attributes:
         episodes: Episodes in the consolidated dataset (``0..episodes-1``).
         frames: Frames over those episodes.
         tasks: Distinct tasks.
         pending: Staged episodes left out because an earlier index is not staged yet.
-        data_files: Data files written, relative to the root.
+        data_files: Data files this call wrote (closed ones it filled, then the open one), relative to the root.
+        episodes_files: ``meta/episodes`` files this call wrote, relative to the root.
     """
 
     episodes: int
@@ -78,6 +94,7 @@ class ConsolidationReport:
     tasks: int
     pending: tuple[int, ...]
     data_files: tuple[str, ...]
+    episodes_files: tuple[str, ...] = ()
 
 
 class DatasetWriter:
@@ -89,22 +106,28 @@ class DatasetWriter:
         repo_id: LeRobot repo id the dataset is meant to be loaded under (not stored in the files).
         chunk_size: Files per ``chunk-XXX`` folder (LeRobot's ``chunks_size``).
         data_files_size_in_mb: A new data file is started before one would exceed this (in-memory Arrow size).
+        episodes_files_size_in_mb: The same rule for ``meta/episodes`` files (LeRobot uses
+            ``data_files_size_in_mb`` for both, the default); may be fractional, e.g. to test several files.
     """
 
     def __init__(self, root: Path, fps: int, repo_id: str = "graspprim/sim", chunk_size: int = 1000,
-                 data_files_size_in_mb: int = DEFAULT_DATA_FILE_SIZE_IN_MB) -> None:
+                 data_files_size_in_mb: int = DEFAULT_DATA_FILE_SIZE_IN_MB,
+                 episodes_files_size_in_mb: float | None = None) -> None:
         if not isinstance(fps, int) or isinstance(fps, bool) or fps <= 0:
             raise ValueError(f"fps must be a positive int, got {fps!r}")
         if chunk_size < 1 or data_files_size_in_mb < 1:
             raise ValueError(f"chunk_size and data_files_size_in_mb must be >= 1, got {chunk_size}, "
                              f"{data_files_size_in_mb}")
+        if episodes_files_size_in_mb is not None and not episodes_files_size_in_mb > 0:
+            raise ValueError(f"episodes_files_size_in_mb must be > 0, got {episodes_files_size_in_mb}")
         self.root = Path(root)
         self.fps = fps
         self.repo_id = repo_id
         self.chunk_size = int(chunk_size)
         self.data_files_size_in_mb = int(data_files_size_in_mb)
+        self.episodes_files_size_in_mb = float(episodes_files_size_in_mb or data_files_size_in_mb)
         self.root.mkdir(parents=True, exist_ok=True)
-        self._cache: dict[int, tuple[tuple[int, int, int], StagedEpisode]] = {}
+        self._state: AppendState | None = None  # the committed state, kept between calls
         self._check_existing_info()
 
     def _check_existing_info(self) -> None:
@@ -114,11 +137,21 @@ class DatasetWriter:
                 raise DatasetError(f"{self.root / INFO_PATH}: dataset was written at {info['fps']} fps, "
                                    f"writer opened with fps={self.fps}")
 
+    def _committed_episodes(self) -> int:
+        """``total_episodes`` of the committed ``meta/info.json`` (0 when there is none)."""
+        if self._state is not None:
+            return self._state.episodes
+        return int(read_info(self.root)["total_episodes"]) if (self.root / INFO_PATH).exists() else 0
+
     def completed_episodes(self) -> set[int]:
-        """Episodes durably staged on disk (resume skips these). Unreadable staging files are left out, with a
-        warning, so that a resumed run writes them again."""
-        done: set[int] = set()
+        """Episodes that are durable: consolidated ones (``0..k-1`` of ``info.json``) and staged ones.
+
+        Unreadable staging files are left out, with a warning, so that a resumed run writes them again.
+        """
+        done = set(range(self._committed_episodes()))
         for ep, path in scan_staging(self.root).items():
+            if ep in done:
+                continue
             try:
                 read_header(path)
             except DatasetFormatError as exc:
@@ -128,29 +161,21 @@ class DatasetWriter:
         return done
 
     def add_episode(self, record: EpisodeRecord) -> None:
-        """Validate and stage one episode; it is durable once this returns (re-adding an index replaces it).
+        """Validate and stage one episode; it is durable once this returns (re-staging an index replaces it).
 
         Raises:
             EpisodeRecordError: naming the episode and the feature or meta key that breaks the schema.
+            DatasetError: if the episode is already consolidated (the dataset is append-only).
         """
         columns, meta = check_episode_record(record, self.fps)
-        write_staged(self.root, int(record.episode_index), record.task, meta, columns, self.fps)
-
-    def _load(self, ep: int, path: Path) -> StagedEpisode:
-        """Read a staged episode, reusing the copy read by an earlier consolidate while the file is unchanged."""
-        st = path.stat()
-        key = (st.st_mtime_ns, st.st_size, st.st_ino)
-        hit = self._cache.get(ep)
-        if hit is not None and hit[0] == key:
-            return hit[1]
-        staged = read_staged(path)
-        if staged.fps != self.fps:
-            raise DatasetFormatError(f"staged at {staged.fps} fps, writer is at {self.fps}", path=path, column="fps")
-        self._cache[ep] = (key, staged)
-        return staged
+        index = int(record.episode_index)
+        if index < self._committed_episodes():
+            raise DatasetError(f"{self.root}: episode {index} is already consolidated (episodes "
+                               f"0..{self._committed_episodes() - 1}); the dataset is append-only")
+        write_staged(self.root, index, record.task, meta, columns, self.fps)
 
     def consolidate(self) -> ConsolidationReport:
-        """(Re)write the v3.0 files from the staged episodes ``0..k-1``; data first, ``meta/info.json`` last.
+        """Append the newly staged episodes ``k..k'-1`` to the v3.0 files; data first, ``meta/info.json`` last.
 
         Returns:
             What was written; ``pending`` lists staged episodes held back by a gap.
@@ -159,62 +184,94 @@ class DatasetWriter:
             DatasetFormatError: if a staged episode in the prefix cannot be read (the message names its file).
         """
         self._remove_dead_temp_files()
+        state = self._state if self._state is not None else self._open_state()
+        self._state = None  # until this call commits, the state on disk is the truth
         staged = scan_staging(self.root)
-        k = 0
+        k = state.episodes
         while k in staged:
             k += 1
         pending = tuple(ep for ep in staged if ep >= k)
-        if k == 0:
-            return ConsolidationReport(0, 0, 0, pending, ())
-        episodes = [self._load(ep, staged[ep]) for ep in range(k)]
+        data_written: list[Path] = []
+        episodes_written: list[Path] = []
+        if k > state.episodes:
+            for ep in range(state.episodes, k):
+                data_written += self._append(state, staged[ep], episodes_written)
+            data_written.append(self._write_open(state.data, data_file))
+            episodes_written.append(self._write_open(state.meta, episodes_file))
+            atomic_write_parquet(self.root / TASKS_PATH, tasks_table(list(state.tasks)))
+            atomic_write_json(self.root / STATS_PATH, stats_to_json(state.stats.stats()))
+            write_state(self.root, state)
+            info = build_info(fps=self.fps, features=FEATURES, total_episodes=state.episodes,
+                              total_frames=state.frames, total_tasks=len(state.tasks), chunks_size=self.chunk_size,
+                              data_files_size_in_mb=self.data_files_size_in_mb)
+            atomic_write_json(self.root / INFO_PATH, info)  # the commit point
+        self._state = state
+        self._clean_after_commit(state, staged)
+        rel = tuple(str(p.relative_to(self.root)) for p in data_written)
+        rel_ep = tuple(str(p.relative_to(self.root)) for p in episodes_written)
+        return ConsolidationReport(state.episodes, state.frames, len(state.tasks), pending, rel, rel_ep)
 
-        tasks: dict[str, int] = {}
-        for ep in episodes:
-            tasks.setdefault(ep.task, len(tasks))
-        limit = self.data_files_size_in_mb * 1024 * 1024
-        placements: list[EpisodePlacement] = []
-        files: list[list[pa.Table]] = [[]]
-        file_ids = [(0, 0)]
-        size, start = 0, 0
-        for ep in episodes:
-            table = frame_table(ep, start, tasks[ep.task], self.fps)
-            if files[-1] and size + table.nbytes > limit:
-                files.append([])
-                file_ids.append(next_chunk_file(*file_ids[-1], self.chunk_size))
-                size = 0
-            files[-1].append(table)
-            size += table.nbytes
-            placements.append(EpisodePlacement(ep, tasks[ep.task], start, *file_ids[-1]))
-            start += table.num_rows
+    def _open_state(self) -> AppendState:
+        """The state committed with the current ``meta/info.json`` (a fresh one when there is none)."""
+        if not (self.root / INFO_PATH).exists():
+            return AppendState.empty(StatsAccumulator(FEATURES))
+        k = int(read_info(self.root)["total_episodes"])
+        state = load_state(self.root, k, FEATURES)
+        if state is not None:
+            state.data.tables = _read_prefix(data_file(self.root, state.data.chunk, state.data.file),
+                                             state.data.rows, frame_schema().metadata)
+            state.meta.tables = _read_prefix(episodes_file(self.root, state.meta.chunk, state.meta.file),
+                                             state.meta.rows, None)
+            return state
+        staged = scan_staging(self.root)
+        if all(ep in staged for ep in range(k)):
+            log.warning("%s: no writer state for its %d episodes; rebuilding from staging", self.root, k)
+            return AppendState.empty(StatsAccumulator(FEATURES))
+        raise DatasetError(f"{self.root}: info.json holds {k} episodes but neither the writer state "
+                           f"({STAGING_DIR}/) nor all their staging files exist; cannot append to it")
 
-        written = []
-        for (chunk, file), tables in zip(file_ids, files, strict=True):
-            path = data_file(self.root, chunk, file)
-            atomic_write_parquet(path, pa.concat_tables(tables).combine_chunks())
-            written.append(path)
-        all_frames = pa.concat_tables([t for tables in files for t in tables])
-        episodes_path = episodes_file(self.root, 0, 0)
-        atomic_write_parquet(episodes_path, episodes_table(placements))
-        atomic_write_parquet(self.root / TASKS_PATH, tasks_table(list(tasks)))
-        atomic_write_json(self.root / STATS_PATH, stats_to_json(self._global_stats(all_frames)))
-        info = build_info(fps=self.fps, features=FEATURES, total_episodes=k, total_frames=start,
-                          total_tasks=len(tasks), chunks_size=self.chunk_size,
-                          data_files_size_in_mb=self.data_files_size_in_mb)
-        atomic_write_json(self.root / INFO_PATH, info)
-        self._remove_stale(set(written) | {episodes_path})
-        rel = tuple(str(p.relative_to(self.root)) for p in written)
-        return ConsolidationReport(k, start, len(tasks), pending, rel)
+    def _append(self, state: AppendState, path: Path, episodes_written: list[Path]) -> list[Path]:
+        """Place one staged episode at the end of the open files; returns the data files it closed."""
+        staged = read_staged(path)
+        if staged.fps != self.fps:
+            raise DatasetFormatError(f"staged at {staged.fps} fps, writer is at {self.fps}", path=path, column="fps")
+        closed: list[Path] = []
+        task_index = state.tasks.setdefault(staged.task, len(state.tasks))
+        table = frame_table(staged, state.frames, task_index, self.fps)
+        if state.data.rows and state.data.nbytes + table.nbytes > self.data_files_size_in_mb * _MB:
+            closed.append(self._write_open(state.data, data_file))
+            state.data = OpenFile(*next_chunk_file(state.data.chunk, state.data.file, self.chunk_size))
+        state.data.add(table)
+        placement = EpisodePlacement(staged, task_index, state.frames, state.data.chunk, state.data.file)
+        row = episodes_table([placement], (state.meta.chunk, state.meta.file))
+        if state.meta.rows and state.meta.nbytes + row.nbytes > self.episodes_files_size_in_mb * _MB:
+            episodes_written.append(self._write_open(state.meta, episodes_file))
+            state.meta = OpenFile(*next_chunk_file(state.meta.chunk, state.meta.file, self.chunk_size))
+            row = episodes_table([placement], (state.meta.chunk, state.meta.file))
+        state.meta.add(row)
+        values = {name: array_from_column(table.column(name), spec) for name, spec in FEATURES.items()}
+        state.stats.add(values, episode_stats(placement))
+        state.frames += table.num_rows
+        state.episodes += 1
+        return closed
 
-    @staticmethod
-    def _global_stats(frames: pa.Table) -> dict[str, dict[str, np.ndarray]]:
-        return {name: feature_stats(array_from_column(frames.column(name), spec), spec["dtype"])
-                for name, spec in FEATURES.items()}
+    def _write_open(self, open_file: OpenFile, path_of) -> Path:
+        path = path_of(self.root, open_file.chunk, open_file.file)
+        open_file.tables = [pa.concat_tables(open_file.tables).combine_chunks()]
+        atomic_write_parquet(path, open_file.tables[0])
+        return path
 
-    def _remove_stale(self, keep: set[Path]) -> None:
-        """Delete consolidated Parquet files the new info.json no longer refers to (after it is written)."""
-        for folder in (self.root / "data", self.root / "meta" / "episodes"):
+    def _clean_after_commit(self, state: AppendState, staged: dict[int, Path]) -> None:
+        """After ``info.json`` is written: drop consolidated staging files, older states and files past the open
+        ones (left by a consolidation killed before its commit)."""
+        for ep, path in staged.items():
+            if ep < state.episodes:
+                path.unlink(missing_ok=True)
+        remove_states(self.root, keep=state.episodes)
+        for folder, last in ((self.root / "data", state.data), (self.root / "meta" / "episodes", state.meta)):
             for path in folder.glob("chunk-*/file-*.parquet"):
-                if path not in keep:
+                chunk, file = int(path.parent.name[6:]), int(path.stem[5:])
+                if (chunk, file) > (last.chunk, last.file):
                     path.unlink()
 
     def _remove_dead_temp_files(self) -> None:
@@ -226,6 +283,22 @@ class DatasetWriter:
                 match = _TMP_PID.search(path.name)
                 if match and not _pid_alive(int(match.group(1))):
                     path.unlink(missing_ok=True)
+
+
+def _read_prefix(path: Path, rows: int, metadata: dict[bytes, bytes] | None) -> list[pa.Table]:
+    """The first ``rows`` rows of a consolidated file (a killed consolidation may have appended more), with the
+    schema metadata the writer builds its tables with (so the rewritten file has the same bytes)."""
+    if rows == 0:
+        return []
+    import pyarrow.parquet as pq
+
+    try:
+        table = pq.read_table(path)
+    except (OSError, pa.ArrowException) as exc:
+        raise DatasetFormatError(f"unreadable open file of the writer state ({exc})", path=path) from exc
+    if table.num_rows < rows:
+        raise DatasetFormatError(f"{table.num_rows} rows, the writer state says {rows}", path=path)
+    return [table.slice(0, rows).replace_schema_metadata(metadata)]
 
 
 def _pid_alive(pid: int) -> bool:

@@ -154,7 +154,7 @@ def test_sigkill_then_resume_is_byte_identical(tmp_path):
     assert not list((killed / "staging").glob(".*"))  # the dead process's temp file was cleaned up
 
 
-@pytest.mark.parametrize("fail_at", range(1, 6))  # data, episodes, tasks, stats, info
+@pytest.mark.parametrize("fail_at", range(1, 7))  # data, episodes, tasks, stats, writer state, info
 def test_kill_inside_consolidate_keeps_last_state(tmp_path, monkeypatch, fail_at):
     """Dying before any of the consolidation's renames leaves a dataset reading as the old or the new state."""
     writer = _write(tmp_path, 3)
@@ -182,16 +182,19 @@ def test_kill_inside_consolidate_keeps_last_state(tmp_path, monkeypatch, fail_at
 def test_corrupt_staging_file_is_reported_not_loaded(tmp_path, caplog):
     """A torn staging file is left out of completed_episodes and makes consolidate name it."""
     writer = _write(tmp_path, 3)
-    path = tmp_path / "staging" / "episode_000001.parquet"
+    for i in (3, 4, 5):
+        writer.add_episode(synthetic_episode(i, n_frames=40 + 7 * i))
+    path = tmp_path / "staging" / "episode_000004.parquet"
     path.write_bytes(path.read_bytes()[:200])
     writer = DatasetWriter(tmp_path, fps=FPS)
-    assert writer.completed_episodes() == {0, 2}
-    assert "episode_000001.parquet" in caplog.text
-    with pytest.raises(DatasetFormatError, match="episode_000001.parquet"):
+    assert writer.completed_episodes() == {0, 1, 2, 3, 5}
+    assert "episode_000004.parquet" in caplog.text
+    with pytest.raises(DatasetFormatError, match="episode_000004.parquet"):
         writer.consolidate()
-    writer.add_episode(synthetic_episode(1, n_frames=47))
+    assert load_frames(tmp_path)["episode_index"].nunique() == 3  # the committed state still stands
+    writer.add_episode(synthetic_episode(4, n_frames=68))
     writer.consolidate()
-    assert load_frames(tmp_path)["episode_index"].nunique() == 3
+    assert load_frames(tmp_path)["episode_index"].nunique() == 6
 
 
 def test_gap_keeps_later_episodes_pending(tmp_path):
