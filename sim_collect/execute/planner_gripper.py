@@ -106,6 +106,7 @@ class FingertipPlan:
             object's).
         condim: MuJoCo contact dimension: 3 point contact with friction, 4 soft-finger contact (adds torsional
             friction).
+        tip_radius_m: fingertip radius of the planner's finger model (m); ``None``: the gripper's default.
     """
 
     contacts_world: np.ndarray
@@ -113,6 +114,7 @@ class FingertipPlan:
     forces_n: np.ndarray
     friction: float = 0.5
     condim: int = 3
+    tip_radius_m: float | None = None
 
     def __post_init__(self) -> None:
         c, n, f = (np.asarray(self.contacts_world, float), np.asarray(self.normals_world, float),
@@ -130,6 +132,8 @@ class FingertipPlan:
             raise ConfigError(f"FingertipPlan.condim must be one of [3, 4], got {self.condim!r}")
         if not self.friction > 0:
             raise ConfigError(f"FingertipPlan.friction must be > 0, got {self.friction!r}")
+        if self.tip_radius_m is not None and not self.tip_radius_m > 0:
+            raise ConfigError(f"FingertipPlan.tip_radius_m must be > 0 or None, got {self.tip_radius_m!r}")
         object.__setattr__(self, "contacts_world", c)
         object.__setattr__(self, "normals_world", n / norms[:, None])
         object.__setattr__(self, "forces_n", f)
@@ -137,7 +141,7 @@ class FingertipPlan:
     def scaled(self, factor: float) -> FingertipPlan:
         """The same grasp with every planned force multiplied by ``factor``."""
         return FingertipPlan(self.contacts_world, self.normals_world, self.forces_n * factor, self.friction,
-                             self.condim)
+                             self.condim, self.tip_radius_m)
 
 
 def _object_xml(spec: ObjectSpec, options: SceneOptions, hand: HandConfig) -> str:
@@ -206,7 +210,7 @@ def gripper_scene_xml(spec: ObjectSpec, options: SceneOptions, plan: FingertipPl
     centre = plan.contacts_world.mean(axis=0)
     top = centre + np.array([0.0, 0.0, cfg.approach_height_m])
     travel = cfg.standoff_m + cfg.reach_m
-    r = cfg.tip_radius_m
+    r = plan.tip_radius_m or cfg.tip_radius_m
     fingers, actuators, sensors = [], [], []
     for i, (c, n, f) in enumerate(zip(plan.contacts_world, plan.normals_world, plan.forces_n, strict=True)):
         start = c - centre - (cfg.standoff_m + r) * n

@@ -12,7 +12,8 @@ the catalog: sizes, pose and shape come from the view. Each planner gets that bo
   (MuJoCo ``condim`` 4, torsional friction) with the planner's mu.
 * ``three-finger`` (paper 000): the ellipsoid inscribed in the box; finger 2 presses with the planner's
   nominal force F and fingers 0 and 1 with the forces that balance it along the planned normals (the
-  equilibrium of its Sec. 6); soft-finger contact with the planner's mu.
+  equilibrium of its Sec. 6); soft-finger contact with the planner's mu, fingertips of its finger radius R
+  (a sphere where the paper has a vertical cylinder).
 * ``flat-object`` (paper 001): a lateral grasp of a flat object lying on a table, thumb slid under an edge.
   It does not apply to an object that is not flat and lying (the row says why); for one that is, its
   thumb-under-edge insertion needs the epicyclic thumb, which the fingertip gripper does not model, so it is
@@ -49,7 +50,7 @@ GA_PRESSURE_KPA = 120.0
 #: Gap between a section grasp's fingertips and the table (m).
 TABLE_CLEARANCE_M = 0.001
 #: An object is "flat and lying" (paper 001's case) when its height is below this and a fifth of its width.
-FLAT_LYING_MAX_HEIGHT_M = 0.01
+FLAT_LYING_MAX_HEIGHT_M = 0.015  # paper 001's thickest object is its 14 mm book
 
 
 @dataclass(frozen=True)
@@ -138,8 +139,8 @@ def _section_height(obj: PerceivedObject, tip_radius_m: float) -> float | None:
     return z if z < obj.top_z else None
 
 
-def _too_low(obj: PerceivedObject, cfg: FingertipGripperConfig) -> PlannedGrasp:
-    need = (cfg.tip_radius_m + TABLE_CLEARANCE_M) * 1000
+def _too_low(obj: PerceivedObject, tip_radius_m: float) -> PlannedGrasp:
+    need = (tip_radius_m + TABLE_CLEARANCE_M) * 1000
     return PlannedGrasp(None, False, f"the perceived object is {obj.top_z * 1000:.1f} mm high: a section grasp "
                                      f"needs {need:.1f} mm above the table")
 
@@ -169,7 +170,7 @@ def _stability_ga(obj: PerceivedObject, cfg: FingertipGripperConfig) -> PlannedG
 
     z = _section_height(obj, cfg.tip_radius_m)
     if z is None:
-        return _too_low(obj, cfg)
+        return _too_low(obj, cfg.tip_radius_m)
     entry = get_planner("stability-ga")
     params = entry.params_cls(a=float(obj.extents[0] / 2), b=float(obj.extents[1] / 2), contacts=4, seed=0)
     g = entry.run(params)
@@ -186,19 +187,19 @@ def _three_finger(obj: PerceivedObject, cfg: FingertipGripperConfig) -> PlannedG
     from graspprim.planners import get_planner
     from graspprim.planners.errors import PlannerError
 
-    z = _section_height(obj, cfg.tip_radius_m)
-    if z is None:
-        return _too_low(obj, cfg)
     entry = get_planner("three-finger")
     rx, ry, rz = (max(float(e) / 2, 1e-4) for e in obj.extents)
-    params = entry.params_cls(rx=rx, ry=ry, rz=rz, finger_radius=cfg.tip_radius_m)
+    params = entry.params_cls(rx=rx, ry=ry, rz=rz)  # its own finger: a rubber cylinder of radius R
+    z = _section_height(obj, params.finger_radius)
+    if z is None:
+        return _too_low(obj, params.finger_radius)
     try:
         g = entry.run(params)
     except PlannerError as exc:
         return PlannedGrasp(None, True, f"three-finger found no grasp: {exc}")
     points, normals = _to_world(obj, g.contacts_world, g.normals_world, z)
     forces = balancing_forces(normals, 2, params.force)
-    plan = FingertipPlan(points, normals, forces, friction=params.mu, condim=4)
+    plan = FingertipPlan(points, normals, forces, friction=params.mu, condim=4, tip_radius_m=params.finger_radius)
     return PlannedGrasp(plan, True, info={"theta_deg": g.extra["best_theta_deg"], "S_m2": g.extra["S_best_m2"],
                                           "semi_axes_m": [rx, ry, rz], "force_source": "000 nominal F, balanced"})
 

@@ -25,7 +25,7 @@ from graspprim.sim_collect.execute.executor import EXECUTION_TRIAL, TrialResult,
 from graspprim.sim_collect.execute.planner_env import FingertipGraspEnv
 from graspprim.sim_collect.execute.planner_gripper import FingertipGripperConfig
 from graspprim.sim_collect.execute.planner_plans import perceive, plan_fingertips, scene_options
-from graspprim.sim_collect.execute.summary import policy_block, rates
+from graspprim.sim_collect.execute.summary import best_per_category, category_table, policy_block, rates
 from graspprim.sim_collect.hand.config import HandConfig
 from graspprim.sim_collect.world.catalog import ObjectSpec
 from graspprim.sim_collect.world.env import Randomization
@@ -175,7 +175,9 @@ def add_planner_rows(summary: dict[str, Any], planners: Sequence[str], objects: 
         progress: called after each planner trial.
 
     Returns:
-        ``summary``, updated in place.
+        ``summary``, updated in place; ``summary["methods_per_category"]`` holds
+        :func:`~graspprim.sim_collect.execute.summary.category_table` (every method, soft hand and planners) and the
+        best method per category.
     """
     seed, trials = summary["config"]["seed"], summary["config"]["trials_per_object"]
     entries = [(o, "seen") for o in objects] + [(o, "unseen") for o in (unseen or [])]
@@ -190,4 +192,6 @@ def add_planner_rows(summary: dict[str, Any], planners: Sequence[str], objects: 
         summary["policies"][PLANNER_PREFIX + name] = _planner_block(name, rows, entries, bool(unseen))
         summary["trials"].extend(asdict(r) for r in rows)
     summary["config"]["planners"] = list(planners)
+    table = category_table(summary)
+    summary["methods_per_category"] = {"rows": table, "best": best_per_category(table)}
     return summary

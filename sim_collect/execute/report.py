@@ -30,7 +30,7 @@ def _bar_chart(summary: dict, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(max(4.0, 1.3 * len(names) + 1.5), 3.6))
     bottom = [0.0] * len(names)
     for key, colour in _COLOURS:
-        values = [summary["policies"][n][key] for n in names]
+        values = [summary["policies"][n][key] or 0.0 for n in names]  # None: a planner that applied nowhere
         ax.bar(names, values, bottom=bottom, color=colour, label=key.removesuffix("_rate"))
         bottom = [b + v for b, v in zip(bottom, values, strict=True)]
     ax.set_ylim(0, 1)
@@ -49,6 +49,41 @@ def _pct(v: float | None) -> str:
     return "-" if v is None else f"{100 * v:.0f}%"
 
 
+def _num(v: float | None, fmt: str) -> str:
+    return "-" if v is None else fmt.format(v)
+
+
+def _methods_html(summary: dict) -> str:
+    """Every method (soft-hand policies and planners) side by side per object category."""
+    if not summary["config"].get("planners"):
+        return ""
+    from graspprim.sim_collect.execute.summary import best_per_category, category_table
+
+    table = category_table(summary)
+    best = best_per_category(table)
+    rows = [[escape(r["category"]), ("<b>" + escape(r["method"]) + "</b>") if best[r["category"]] == r["method"]
+             else escape(r["method"]), str(r["n_trials"]), str(r["n_not_applicable"]), _pct(r["success_rate"]),
+             _pct(r["crush_rate"]), _num(r["mean_squeeze_n"], "{:.2f} N"), _num(r["mean_planning_s"], "{:.2f} s")]
+            for r in table]
+    notes = []
+    for name, p in summary["policies"].items():
+        if p.get("policy", {}).get("kind") != "planner":
+            continue
+        reasons = sorted({f"{n['object']}: {n['reason']}" for n in p["not_applicable"]})
+        timing = (f"planning {_num(p['mean_planning_s'], '{:.2f} s')}, execution "
+                  f"{_num(p['mean_execution_s'], '{:.2f} s')} per trial (wall), planned force "
+                  f"{_num(p['mean_planned_force_n'], '{:.2f} N')} per fingertip, "
+                  f"MuJoCo warnings {p['mujoco_warnings']}")
+        notes.append(f"<li><b>{escape(name)}</b>: {escape(timing)}"
+                     + (f"; not applicable: {escape('; '.join(reasons))}" if reasons else "") + "</li>")
+    return ("<h2>Every method per object category</h2><p>The soft hand's policies and the geometric planners' "
+            "fingertip grasps on the same trials, lift and hold; bold: the best success rate of the category (ties: "
+            "lower crush rate). n/a: trials the planner does not apply to, not scored. Squeeze: the mean of each "
+            "trial's peak squeeze.</p>"
+            + _table(["category", "method", "n", "n/a", "success", "crush", "squeeze", "planning"], rows)
+            + "<ul>" + "".join(notes) + "</ul>")
+
+
 def _table(head: list[str], rows: list[list[str]]) -> str:
     cells = "".join(f"<th>{escape(h)}</th>" for h in head)
     body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in rows)
@@ -60,8 +95,8 @@ def _policy_rows(summary: dict) -> list[list[str]]:
     for name, p in summary["policies"].items():
         unseen = p["unseen"]["success_rate"] if p["unseen"] else None
         rows.append([escape(name), str(p["n_trials"]), *(_pct(p[k]) for k, _ in _COLOURS),
-                     f"{p['mean_stop_angle_deg']:.1f}&deg;", f"{p['mean_time_to_grasp_s']:.2f} s",
-                     _pct(p["seen"]["success_rate"]), _pct(unseen), _pct(p["view_rule_agreement"])])
+                     _num(p.get("mean_stop_angle_deg"), "{:.1f}&deg;"), _num(p.get("mean_time_to_grasp_s"), "{:.2f} s"),
+                     _pct(p["seen"]["success_rate"]), _pct(unseen), _pct(p.get("view_rule_agreement"))])
     return rows
 
 
@@ -114,6 +149,7 @@ at least half the lift height before it moved {cfg['hold']['slip_tol_m'] * 1000:
 drop was not. "view = rule": the depth view's primitive equals the width/thickness rule's.</p>
 {_table(head, _policy_rows(summary))}
 <img src="{escape(chart)}" alt="outcome rates per policy">
+{_methods_html(summary)}
 {_cups_html(summary['cups'], cup_chart)}
 <h2>Per object (success / slip / drop / crush) [executed primitive]</h2>{_table(obj_head, obj_rows)}
 {_frames_html(frames)}

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["OUTCOMES", "RATE_KEYS", "policy_block", "rates"]
+__all__ = ["OUTCOMES", "RATE_KEYS", "best_per_category", "category_table", "policy_block", "rates"]
 
 #: Outcome names of a trial.
 OUTCOMES = ("success", "drop", "slip", "crush")
@@ -28,6 +28,7 @@ def rates(rows: list[Any]) -> dict[str, Any]:
         "mean_stop_angle_deg": float(np.mean([r.stop_angle_deg for r in rows])),
         "mean_frames_to_stop": float(np.mean([r.frames_to_stop for r in rows])),
         "mean_time_to_grasp_s": float(np.mean([r.time_to_grasp_s for r in rows])),
+        "mean_max_squeeze_n": float(np.mean([r.max_squeeze_n for r in rows])),
         "mean_cup_deform_rate": float(np.mean(cups)) if cups else None,
         "view_rule_agreement": float(np.mean(viewed)) if viewed else None,
     }
@@ -52,3 +53,47 @@ def policy_block(description: dict[str, Any], rows: list[Any], entries, unseen: 
     return {**rates(rows), "policy": description, "per_object": per_object,
             "seen": rates([r for r in rows if r.split == "seen"]),
             "unseen": rates([r for r in rows if r.split == "unseen"]) if unseen else None}
+
+
+def category_table(summary: dict[str, Any]) -> list[dict[str, Any]]:
+    """Every method of a run side by side per object category, from its trial rows.
+
+    A method is a soft-hand policy or a ``planner:<name>``; a planner's trials on objects it does not apply to
+    (``applicable`` false) are counted apart, not scored.
+
+    Returns:
+        One row per (category, method), categories in the run's order: ``n_trials`` (scored),
+        ``n_not_applicable``, ``success_rate``, ``crush_rate`` (``None`` without scored trials),
+        ``mean_squeeze_n`` (mean of each trial's peak squeeze, N) and ``mean_planning_s`` (planners' wall time
+        to see and plan, s; ``None`` for the soft hand, whose primitive comes with the view).
+    """
+    trials = summary["trials"]
+    categories = list(dict.fromkeys(t["category"] for t in trials))
+    out = []
+    for category in categories:
+        for method in summary["policies"]:
+            rows = [t for t in trials if t["policy"] == method and t["category"] == category]
+            scored = [t for t in rows if t.get("applicable", True)]
+            n = len(scored)
+            planning = [t["planning_s"] for t in rows if "planning_s" in t]
+            out.append({
+                "category": category, "method": method, "n_trials": n, "n_not_applicable": len(rows) - n,
+                "success_rate": sum(t["outcome"] == "success" for t in scored) / n if n else None,
+                "crush_rate": sum(t["outcome"] == "crush" for t in scored) / n if n else None,
+                "mean_squeeze_n": float(np.mean([t["max_squeeze_n"] for t in scored])) if n else None,
+                "mean_planning_s": float(np.mean(planning)) if planning else None,
+            })
+    return out
+
+
+def best_per_category(table: list[dict[str, Any]]) -> dict[str, str | None]:
+    """Category -> the method that holds best: highest success rate, then lowest crush rate, then first listed.
+
+    ``None`` for a category no method held anything of.
+    """
+    best: dict[str, str | None] = {}
+    for category in dict.fromkeys(r["category"] for r in table):
+        rows = [r for r in table if r["category"] == category and r["n_trials"] and r["success_rate"] > 0]
+        best[category] = (max(rows, key=lambda r: (r["success_rate"], -r["crush_rate"]))["method"]
+                          if rows else None)
+    return best

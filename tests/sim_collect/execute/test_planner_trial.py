@@ -21,8 +21,9 @@ CYLINDER = ObjectSpec("test_cylinder", "cylinder", "cylinder", {"radius": 0.03, 
 FLAT = ObjectSpec("test_sheet", "flat_lying", "box", {"x": 0.2, "y": 0.15, "z": 0.0005}, mass=0.01, friction=0.4)
 
 
-@pytest.mark.parametrize(("spec", "planner", "fingers"), [(CYLINDER, "stability-ga", 4), (BOX, "three-finger", 3)],
-                         ids=["cylinder-002", "box-000"])
+@pytest.mark.parametrize(("spec", "planner", "fingers"),
+                         [(BOX, "stability-ga", 4), (CYLINDER, "stability-ga", 4), (CYLINDER, "three-finger", 3)],
+                         ids=["box-002", "cylinder-002", "cylinder-000"])
 def test_planned_force_holds_and_a_tenth_slips(spec, planner, fingers):
     draw = trial_draw(0, 0, 0)
     full = run_planner_trial(spec, planner, draw, 0, 0, 0)
@@ -43,9 +44,10 @@ def test_each_planner_presses_with_its_own_force():
     # paper 002 eq. 10: Shore 50 at 120 kPa -> 0.9698 N per fingertip; 4 x 0.5 x 0.97 = 1.9 N > the 0.98 N weight
     assert ga.planned_force_n == pytest.approx(0.9698, abs=1e-3)
     assert ga.max_squeeze_n == pytest.approx(ga.planned_force_n, rel=0.25)  # the servos press as planned
-    tf = run_planner_trial(BOX, "three-finger", draw, 0, 0, 0)
+    tf = run_planner_trial(CYLINDER, "three-finger", draw, 0, 0, 0)
     # paper 000: finger 2 at the nominal 5 N, fingers 0 and 1 balancing it along the planned normals
     assert tf.planned_force_n * 3 == pytest.approx(5.0 + 2 * 2.5, rel=0.15)
+    assert tf.planner_info["theta_deg"] is not None
 
 
 def test_the_planner_sees_the_soft_hands_depth_view():
@@ -91,3 +93,25 @@ def test_unknown_planner_and_bad_plan_name_the_field():
         plan_fingertips("dwa", None)
     with pytest.raises(ConfigError, match="forces_n"):
         FingertipPlan(np.zeros((2, 3)), np.array([[1.0, 0, 0], [-1.0, 0, 0]]), np.array([1.0, -1.0]))
+
+
+def test_the_category_table_puts_every_method_side_by_side():
+    from graspprim.sim_collect.execute.summary import best_per_category, category_table
+
+    def row(policy, category, outcome, squeeze, **extra):
+        return {"policy": policy, "category": category, "outcome": outcome, "max_squeeze_n": squeeze, **extra}
+
+    summary = {"policies": {"oracle": {}, "planner:stability-ga": {}}, "trials": [
+        row("oracle", "box", "success", 3.0), row("oracle", "box", "crush", 9.0),
+        row("planner:stability-ga", "box", "success", 1.0, applicable=True, planning_s=0.4),
+        row("planner:stability-ga", "box", "n/a", 0.0, applicable=False, planning_s=0.2),
+        row("oracle", "flat", "drop", 0.0), row("planner:stability-ga", "flat", "drop", 0.5, applicable=True,
+                                                 planning_s=0.3)]}
+    table = category_table(summary)
+    box = {r["method"]: r for r in table if r["category"] == "box"}
+    assert box["oracle"]["success_rate"] == 0.5 and box["oracle"]["crush_rate"] == 0.5
+    assert box["oracle"]["mean_squeeze_n"] == 6.0 and box["oracle"]["mean_planning_s"] is None
+    assert box["planner:stability-ga"]["n_trials"] == 1 and box["planner:stability-ga"]["n_not_applicable"] == 1
+    assert box["planner:stability-ga"]["success_rate"] == 1.0
+    assert box["planner:stability-ga"]["mean_planning_s"] == pytest.approx(0.3)
+    assert best_per_category(table) == {"box": "planner:stability-ga", "flat": None}
