@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -196,3 +197,65 @@ def test_a_dataset_with_full_staging_but_no_state_is_rebuilt(tmp_path):
         write_staged(root, i, rec.task, meta, columns, FPS)
     assert DatasetWriter(root, fps=FPS, **SMALL).consolidate().episodes == 3
     assert _consolidated_bytes(root) == _consolidated_bytes(tmp_path / "ref")
+
+
+LEROBOT_SCRIPT = r'''
+import json, sys
+import torch
+try:  # torchvision from the registry lacks its C++ ops beside the CPU torch: register the op schemas first
+    torch._C._dispatch_find_schema_or_throw("torchvision::nms", "")
+except RuntimeError:
+    _lib = torch.library.Library("torchvision", "DEF")
+    _lib.define("nms(Tensor dets, Tensor scores, float iou_threshold) -> Tensor")
+    _lib.define("qnms(Tensor dets, Tensor scores, float iou_threshold) -> Tensor")
+import numpy as np
+from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+repo_id, root, out = sys.argv[1:4]
+ds = LeRobotDataset(repo_id, root=root)
+columns = ds.hf_dataset.with_format("numpy")[:]
+arrays = {k: np.asarray(columns[k]) for k in ds.features}
+probe = sorted({0, len(ds) - 1, *[int(e["dataset_from_index"]) for e in ds.meta.episodes],
+                *[int(e["dataset_to_index"]) - 1 for e in ds.meta.episodes]})
+items = {f"item{i}/{k}": np.asarray(ds[i][k].numpy()) for i in probe for k in ds.features}
+np.savez(out, **arrays, **items)
+print(json.dumps({"num_episodes": ds.num_episodes, "num_frames": ds.num_frames, "len": len(ds), "probe": probe,
+                  "tasks": [ds[i]["task"] for i in probe],
+                  "episodes": [[int(e["episode_index"]), int(e["dataset_from_index"]), int(e["dataset_to_index"]),
+                                int(e["meta/episodes/file_index"])] for e in ds.meta.episodes]}))
+'''
+
+
+def test_lerobot_loads_a_dataset_of_several_data_and_episodes_files_bit_exact(tmp_path):
+    """LeRobot 0.4.4 (its own venv) reads every frame of an appended dataset of 3 data and 3 meta/episodes files."""
+    from tests.dataset.test_lerobot import LEROBOT_PY, REPO_ID
+
+    if not LEROBOT_PY.exists():
+        pytest.skip("LeRobot 0.4.4 venv missing: run `make lerobot-env`")
+    root = tmp_path / "ours"
+    _write(root, 3)
+    assert len(list((root / "data").rglob("*.parquet"))) >= 3
+    assert len(list((root / "meta/episodes").rglob("*.parquet"))) >= 3
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("HF_", "PYTHON"))}
+    env.update(HF_HUB_OFFLINE="1", HF_DATASETS_OFFLINE="1", HF_HOME=str(tmp_path / "hf"),
+               HF_LEROBOT_HOME=str(tmp_path / "hf" / "lerobot"))
+    proc = subprocess.run([str(LEROBOT_PY), "-c", LEROBOT_SCRIPT, REPO_ID, str(root), str(tmp_path / "out.npz")],
+                          capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    summary = json.loads(proc.stdout.strip().splitlines()[-1])
+    n = sum(LENGTHS)
+    assert (summary["num_episodes"], summary["num_frames"], summary["len"]) == (len(LENGTHS), n, n)
+    bounds = np.cumsum((0, *LENGTHS))
+    assert [e[:3] for e in summary["episodes"]] == [[i, int(a), int(b)] for i, (a, b) in
+                                                    enumerate(zip(bounds[:-1], bounds[1:], strict=True))]
+    assert len({e[3] for e in summary["episodes"]}) >= 2  # rows really come from several meta/episodes files
+    got = dict(np.load(tmp_path / "out.npz"))
+    ours = _all_frames(root)
+    for name, spec in FEATURES.items():
+        want = array_from_column(ours.column(name), spec)
+        assert got[name].dtype == np.dtype(spec["dtype"]), name
+        assert got[name].reshape(n, -1).tobytes() == want.tobytes(), name  # bit-exact, NaN included
+        for i in summary["probe"]:  # LeRobot's own item access, at every episode boundary
+            assert got[f"item{i}/{name}"].reshape(-1).tobytes() == want[i].tobytes(), (name, i)
+    episode_of = np.searchsorted(bounds, summary["probe"], side="right") - 1
+    assert summary["tasks"] == [synthetic_episode(int(e), n_frames=LENGTHS[e]).task for e in episode_of]
