@@ -31,6 +31,7 @@ from graspprim.sim_collect.world.scene import SceneOptions, scene_xml
 from graspprim.sim_collect.world.sensors import SensorConfig, SuctionCups, draw_switch_thresholds
 
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+_NO_SEAL = (False,) * N_PADS
 
 
 @dataclass(frozen=True)
@@ -185,7 +186,7 @@ class GraspEnv:
         self.probe = ContactProbe(self.model, self.data, self.sensor_cfg.seal)
         self._thresholds = np.asarray(self.rand.switch_thresholds_n)
         self._cups = SuctionCups(self.sensor_cfg, self.rand.suction_tau_scale)
-        self._sealed = (False,) * N_PADS
+        self._sealed = _NO_SEAL
         self._load = MotorLoadSensor(self.sensor_cfg.motor_load, self.rand.load_gain, self.rand.load_offset_nm,
                                      self.rand.load_noise_seed)
         m = self.model
@@ -208,7 +209,7 @@ class GraspEnv:
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         self._cups = SuctionCups(self.sensor_cfg, self.rand.suction_tau_scale)
-        self._sealed = (False,) * N_PADS
+        self._sealed = _NO_SEAL
         start = self.pose.standoff_pos_world()
         self._set_wrist(start, self.pose.yaw_rad)
         d.qpos[self._wrist_qadr] = self._wrist_target
@@ -355,10 +356,8 @@ class GraspEnv:
         if d.time < t_sim:  # MuJoCo resets the data when it meets a bad acceleration
             raise SimulationError(f"{self.spec.name}: simulation unstable at t={t_sim:.3f} s (MuJoCo reset it)")
         self._load.update(self._motor_load_torque_nm(), float(d.qvel[self._motor_dofadr]), self.frame_dt)
-        cups = self._cups
-        was_idle = cups.idle
-        sealed = tuple(self.probe.covered_pads()) if self.suction else (False,) * N_PADS
-        cups.update(sealed, self.frame_dt, enabled=self.suction)
-        if not (was_idle and cups.idle and not any(self._sealed)):
-            self.probe.seals.apply(cups.suction_level(), sealed, self.hand.suction_gain)
+        sealed = tuple(self.probe.covered_pads()) if self.suction else _NO_SEAL
+        self._cups.update(sealed, self.frame_dt, enabled=self.suction)
+        if any(sealed) or any(self._sealed):  # only sealed cups pull: with none now or before, xfrc stays zero
+            self.probe.seals.apply(self._cups.suction_level(), sealed, self.hand.suction_gain)
         self._sealed = sealed

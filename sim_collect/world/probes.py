@@ -70,14 +70,10 @@ class ContactProbe:
     def covered_pads(self) -> list[bool]:
         """8 bools: the cups the object seals now (:meth:`SuctionSeals.sealed`, for pads touching it)."""
         d = self.data
-        covered = [False] * len(PAD_NAMES)
         if not d.sensordata[self.pad_found].any():  # no pad touches the object: the common case
-            return covered
+            return [False] * len(PAD_NAMES)
         block = d.sensordata[self.pad_block].reshape(len(PAD_NAMES), PAD_CONTACT_DIM)  # found, force, centroid
-        for i, row in enumerate(block.tolist()):
-            if row[0] > 0:
-                covered[i] = self.seals.sealed(i, row[1:4])
-        return covered
+        return self.seals.sealed_pads(block.tolist())
 
     # -- ground truth --------------------------------------------------------------------------
     def object_position(self) -> np.ndarray:

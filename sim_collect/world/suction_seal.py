@@ -9,8 +9,12 @@ acos(``cover_cos_min``) of the normal), not dragged. ``seal_gap_m`` = 1.5 mm is 
 cup: a can's side (radius 33 mm) sags 1.0 mm under a 16 mm cup and seals, a 10 mm pen leaves the rim in the air.
 
 The suction force (:meth:`SuctionSeals.apply`) is the vacuum level times ``suction_gain`` (N), pulling the object
-toward the pad at the seal and the pad toward the object, equal and opposite, through ``qfrc_applied`` — so a cup
+toward the pad at the seal and the pad toward the object, equal and opposite, through ``xfrc_applied`` — so a cup
 pressed on the table pulls nothing, and a tip pad touching the table and the object pulls only the object.
+
+The verdict depends only on where the pad sits on the object, so for a rigid object it is kept while the pad has
+moved less than ``reuse_tol_m`` (and its normal turned less than ``reuse_tol_rad``) in the object's frame since
+the rays were last cast: a held object is checked once, not at every frame of its lift and hold.
 """
 
 from __future__ import annotations
@@ -38,12 +42,16 @@ class SealConfig:
         n_rim_rays: rays cast from the rim.
         seal_gap_m: largest gap between the pad face and the object under any rim point that still seals (m).
         cover_cos_min: the pad's net contact force must lie within acos(this) of its normal.
+        reuse_tol_m: a rigid object's verdict is reused while the pad moved less than this on it (m).
+        reuse_tol_rad: ... and its normal turned less than this (rad).
     """
 
     cup_radius: float = 0.008
     n_rim_rays: int = 8
     seal_gap_m: float = 0.0015
     cover_cos_min: float = math.cos(math.radians(25.0))
+    reuse_tol_m: float = 0.0002
+    reuse_tol_rad: float = 0.005
 
 
 class SuctionSeals:
@@ -65,6 +73,7 @@ class SuctionSeals:
         self.cfg = cfg or SealConfig()
         self.pad_geoms = [int(g) for g in pad_geom_ids]
         self.pad_signs = [float(s) for s in pad_signs]
+        self._pad_geom_array = np.array(self.pad_geoms)
         self.pad_bodies = [int(model.geom_bodyid[g]) for g in self.pad_geoms]
         self.object_body_id = object_body_id
         self.flex_id = flex_id
@@ -76,8 +85,10 @@ class SuctionSeals:
         self._rim_uv = np.stack([np.cos(angles), np.sin(angles)], axis=1) * self.cfg.cup_radius
         self._group0 = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)  # objects and the table; not the hand
         self._geomid = np.array([-1], dtype=np.int32)
-        self._force = np.zeros(3)
-        self._torque = np.zeros(3)
+        self._half_thickness = [float(model.geom_size[g, 0]) for g in self.pad_geoms]  # box pads' half depth
+        self._cos2 = self.cfg.cover_cos_min**2
+        # Per pad: (face position and normal in the object's frame, verdict) of the last ray check.
+        self._cache: list[tuple[float, ...] | None] = [None] * len(self.pad_geoms)
         if len(self.pad_geoms) != len(PAD_NAMES):
             raise ValueError(f"expected {len(PAD_NAMES)} pad geoms, got {len(self.pad_geoms)}")
 
@@ -87,7 +98,7 @@ class SuctionSeals:
         g = self.pad_geoms[i]
         rot = d.geom_xmat[g].reshape(3, 3)
         normal = self.pad_signs[i] * rot[:, 0]
-        face = d.geom_xpos[g] + normal * self.model.geom_size[g, 0]  # the box pad's half thickness
+        face = d.geom_xpos[g] + normal * self._half_thickness[i]
         return face, normal, rot[:, 1:3]
 
     def _hit_m(self, start: np.ndarray, direction: np.ndarray) -> float:
@@ -103,39 +114,99 @@ class SuctionSeals:
 
     def sealed(self, i: int, net_force_world: Sequence[float]) -> bool:
         """Whether pad ``i``'s cup seals on the object now, given the pad's net contact force on it (N, (3,))."""
-        force = np.asarray(net_force_world, dtype=float)
-        face, normal, axes = self.pad_frame(i)
-        mag2 = float(force @ force)
-        fn = float(force @ normal)
-        if mag2 <= 0.0 or fn * fn < self.cfg.cover_cos_min**2 * mag2:
+        d = self.data
+        g = self.pad_geoms[i]
+        return self._sealed(i, net_force_world, d.geom_xmat[g].tolist(), d.geom_xpos[g].tolist(), self._object_pose())
+
+    def sealed_pads(self, contact_rows: Sequence[Sequence[float]]) -> list[bool]:
+        """The 8 cups' seal verdicts from the pads' contact-sensor rows (``found, fx, fy, fz, ...`` each).
+
+        One read of the pads' and the object's poses per frame, then plain floats up to the rays: this runs at
+        every frame of every closing, lift and hold.
+        """
+        out = [False] * len(self.pad_geoms)
+        touching = [i for i, row in enumerate(contact_rows) if row[0] > 0]
+        if not touching:
+            return out
+        d = self.data
+        xmat = d.geom_xmat[self._pad_geom_array].tolist()
+        xpos = d.geom_xpos[self._pad_geom_array].tolist()
+        pose = self._object_pose()
+        for i in touching:
+            out[i] = self._sealed(i, contact_rows[i][1:4], xmat[i], xpos[i], pose)
+        return out
+
+    def _object_pose(self) -> tuple[list[float], list[float]] | None:
+        """The rigid object's position and rotation (row-major) as plain floats; ``None`` for a soft cup."""
+        if self.object_body_id is None:
+            return None
+        d = self.data
+        return d.xpos[self.object_body_id].tolist(), d.xmat[self.object_body_id].tolist()
+
+    def _sealed(self, i: int, net_force_world: Sequence[float], r: list[float], pos: list[float],
+                pose: tuple[list[float], list[float]] | None) -> bool:
+        sign = self.pad_signs[i]
+        nx, ny, nz = sign * r[0], sign * r[3], sign * r[6]
+        fx, fy, fz = net_force_world
+        mag2 = fx * fx + fy * fy + fz * fz
+        fn = fx * nx + fy * ny + fz * nz
+        if mag2 <= 0.0 or fn * fn < self._cos2 * mag2:
             return False
+        half = self._half_thickness[i]
+        face = (pos[0] + nx * half, pos[1] + ny * half, pos[2] + nz * half)
+        key = None
+        if pose is not None:  # rigid: reuse the verdict while the pad has not moved on the object
+            (ox, oy, oz), q = pose
+            dx, dy, dz = face[0] - ox, face[1] - oy, face[2] - oz
+            key = (q[0] * dx + q[3] * dy + q[6] * dz, q[1] * dx + q[4] * dy + q[7] * dz,
+                   q[2] * dx + q[5] * dy + q[8] * dz, q[0] * nx + q[3] * ny + q[6] * nz,
+                   q[1] * nx + q[4] * ny + q[7] * nz, q[2] * nx + q[5] * ny + q[8] * nz)
+            cached = self._cache[i]
+            if cached is not None:
+                tol_m, tol_rad = self.cfg.reuse_tol_m, self.cfg.reuse_tol_rad
+                if (abs(key[0] - cached[0]) < tol_m and abs(key[1] - cached[1]) < tol_m
+                        and abs(key[2] - cached[2]) < tol_m and abs(key[3] - cached[3]) < tol_rad
+                        and abs(key[4] - cached[4]) < tol_rad and abs(key[5] - cached[5]) < tol_rad):
+                    return cached[6]
+        normal = np.array((nx, ny, nz))
+        axes = np.array(r).reshape(3, 3)[:, 1:3]
+        starts = np.array(face) - normal * _RAY_BEHIND_FACE_M + self._rim_uv @ axes.T
         reach = _RAY_BEHIND_FACE_M + self.cfg.seal_gap_m
-        starts = face - normal * _RAY_BEHIND_FACE_M + self._rim_uv @ axes.T
-        return all(self._hit_m(start, normal) <= reach for start in starts)
+        verdict = all(self._hit_m(start, normal) <= reach for start in starts)
+        if key is not None:
+            self._cache[i] = (*key, verdict)
+        return verdict
 
     def apply(self, levels: Sequence[float], sealed: Sequence[bool], suction_gain_n: float) -> None:
-        """Set ``qfrc_applied`` to the suction forces of the sealed cups at vacuum ``levels`` (0..1, 8 values).
+        """Set ``xfrc_applied`` to the suction forces of the sealed cups at vacuum ``levels`` (0..1, 8 values).
 
         A sealed cup with vacuum pulls the object toward its pad face centre and the pad toward the object with
-        ``level * suction_gain_n`` newtons; an unsealed cup (its vacuum leaking away) pulls nothing.
+        ``level * suction_gain_n`` newtons, both applied at the face centre (a force and its moment about each
+        body's centre of mass); an unsealed cup (its vacuum leaking away) pulls nothing.
         """
-        m, d = self.model, self.data
-        d.qfrc_applied[:] = 0.0
+        d = self.data
+        xfrc = d.xfrc_applied
+        xfrc[:] = 0.0
         for i, level in enumerate(levels):
             if level <= 0.0 or not sealed[i]:
                 continue
-            face, normal, _ = self.pad_frame(i)
-            target = self._object_body_near(face)
-            if target is None:
-                continue
-            self._force[:] = normal * (-level * suction_gain_n)  # on the object: toward the pad
-            mujoco.mj_applyFT(m, d, self._force, self._torque, face, target, d.qfrc_applied)
-            self._force *= -1.0
-            mujoco.mj_applyFT(m, d, self._force, self._torque, face, self.pad_bodies[i], d.qfrc_applied)
+            g, sign, half = self.pad_geoms[i], self.pad_signs[i], self._half_thickness[i]
+            r = d.geom_xmat[g].tolist()
+            nx, ny, nz = sign * r[0], sign * r[3], sign * r[6]
+            px, py, pz = d.geom_xpos[g].tolist()
+            px, py, pz = px + nx * half, py + ny * half, pz + nz * half
+            target = self._object_body_near((px, py, pz))
+            pull = level * suction_gain_n
+            for body, scale in ((target, -pull), (self.pad_bodies[i], pull)):  # object toward the pad, pad toward it
+                cx, cy, cz = d.xipos[body].tolist()
+                fx, fy, fz = nx * scale, ny * scale, nz * scale
+                rx, ry, rz = px - cx, py - cy, pz - cz
+                row = xfrc[body]
+                row += (fx, fy, fz, ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx)
 
-    def _object_body_near(self, point: np.ndarray) -> int | None:
+    def _object_body_near(self, point: tuple[float, float, float]) -> int:
         """The body the suction pulls on: the rigid object, or the soft cup's flex node nearest ``point``."""
         if self.flex_id is None:
             return self.object_body_id
         nodes = self.data.xpos[self._node_bodies]
-        return int(self._node_bodies[int(np.argmin(((nodes - point) ** 2).sum(axis=1)))])
+        return int(self._node_bodies[int(np.argmin(((nodes - np.asarray(point)) ** 2).sum(axis=1)))])

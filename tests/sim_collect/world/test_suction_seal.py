@@ -60,7 +60,7 @@ def test_suction_pulls_nothing_when_no_cup_seals(catalog):
     for target in np.arange(10.0, 181.0, 10.0):
         env.close_to(float(target))
         assert not any(env.probe.covered_pads())
-        assert not env.data.qfrc_applied.any()
+        assert not env.data.xfrc_applied.any()
 
 
 def test_a_sealed_cup_pulls_the_object_toward_the_pad(catalog):
@@ -70,14 +70,14 @@ def test_a_sealed_cup_pulls_the_object_toward_the_pad(catalog):
     env.reset()
     env.close_to(120.0)
     sealed = env.probe.covered_pads()
-    assert any(sealed) and env.data.qfrc_applied.any()
+    assert any(sealed) and env.data.xfrc_applied.any()
     seals = env.probe.seals
     i = sealed.index(True)
     face, normal, _ = seals.pad_frame(i)
     levels = [0.0] * 8
     levels[i] = 1.0
     seals.apply(levels, sealed, 1.0)
-    body = env.probe.object_body_id
-    dof = env.model.body_dofadr[body]
-    force_on_object = env.data.qfrc_applied[dof:dof + 3]  # the free joint's translational dofs, world frame
+    force_on_object = env.data.xfrc_applied[env.probe.object_body_id, :3]
+    force_on_pad = env.data.xfrc_applied[seals.pad_bodies[i], :3]
     assert force_on_object @ normal == pytest.approx(-1.0, abs=1e-9)
+    assert force_on_pad == pytest.approx(-force_on_object)
