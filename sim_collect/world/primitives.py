@@ -79,7 +79,16 @@ def section_outline(spec: ObjectSpec, n: int = 72) -> np.ndarray:
     """Outline of the object's horizontal cross-section at its widest, in its own frame (m), (n, 2)."""
     ex, ey, _ = spec.extents()
     t = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    if spec.shape in ("box", "mesh"):
+    if spec.shape == "mesh":  # the convex outline of the mesh seen from above, sampled by angle
+        from scipy.spatial import ConvexHull
+
+        eq = ConvexHull(np.asarray(spec.prepared_mesh().vertices_m)[:, :2]).equations  # n . p + c <= 0 inside
+        u = np.stack([np.cos(t), np.sin(t)], axis=1)
+        along = u @ eq[:, :2].T
+        with np.errstate(divide="ignore"):
+            radius = np.where(along > 1e-12, -eq[:, 2] / along, np.inf).min(axis=1)
+        return u * radius[:, None]
+    if spec.shape == "box":
         u = np.stack([np.cos(t), np.sin(t)], axis=1)
         scale = np.max(np.abs(u) / np.array([ex / 2, ey / 2]), axis=1)
         return u / scale[:, None]  # the rectangle, sampled by angle

@@ -171,3 +171,19 @@ def test_open_mesh_has_no_volume_and_says_so(tmp_path):
     with pytest.raises(CatalogError, match=r"object 'o': mesh file '.*open.stl' is not watertight"):
         require_volume(mesh, "object 'o'")
     assert math.isclose(mesh.hull_volume_m3, 0.03**3, rel_tol=1e-6)
+
+
+def test_wrapping_plan_follows_the_mesh_outline_not_its_bounding_box(tmp_path):
+    """A cylinder mesh is wrapped like the primitive cylinder (the palm stops as close), not like a 50 mm box."""
+    from graspprim.sim_collect.world.primitives import plan_grasp, section_outline
+
+    trimesh.creation.cylinder(radius=0.025, height=0.08, sections=64).export(tmp_path / "can.stl")
+    entries = ("  - {name: can, category: can, shape: mesh, size: {file: can.stl, scale: 1}, mass: 0.17,"
+               " friction: 0.4}\n"
+               "  - {name: cyl, category: can, shape: cylinder, size: {radius: 0.025, height: 0.08}, mass: 0.17,"
+               " friction: 0.4}\n")
+    can, cyl = _catalog(tmp_path, entries)
+    radii = np.linalg.norm(section_outline(can), axis=1)
+    assert radii.min() > 0.0248 and radii.max() < 0.02501
+    assert np.allclose(plan_grasp(can, "wrapping").palm_pos_world, plan_grasp(cyl, "wrapping").palm_pos_world,
+                       atol=5e-4)
