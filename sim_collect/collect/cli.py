@@ -52,9 +52,16 @@ def collect(
     fps: int = typer.Option(100, "--fps", help="Rate of the data groups (Hz); divides the 500 Hz physics."),
     primitive_mix: str = typer.Option("rule", "--primitive-mix",
                                       help="rule: the paper's width/thickness rule; all: every primitive."),
+    log_every: float = typer.Option(5.0, "--log-every", min=0.1,
+                                    help="When stderr is not a terminal (a log file, CI), print a plain progress "
+                                         "line every this many seconds instead of the live bar."),
 ) -> None:
-    """Collect physics-labelled grasp executions into a LeRobot v3.0 dataset (resumable)."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+    """Collect physics-labelled grasp executions into a LeRobot v3.0 dataset (resumable).
+
+    Progress (episodes/s over all workers or the whole Ray cluster, and the ETA) goes to stderr: a live bar on a
+    terminal, otherwise one plain line every --log-every seconds.
+    """
+    import sys
 
     from graspprim.dataset.cli import print_summary, summarize
     from graspprim.sim_collect.collect.first_hold_plot import plot_first_hold
@@ -63,10 +70,28 @@ def collect(
 
     cfg = CollectConfig(out=out, episodes=episodes, seed=seed, objects=objects, workers=workers, backend=backend,
                         address=address, resume=resume, fps=fps, primitive_mix=primitive_mix)
+    if sys.stderr.isatty():
+        _collect_with_bar(cfg, run_collect)
+    else:
+        from graspprim.sim_collect.collect.progress import ProgressLine
+
+        line = ProgressLine(episodes, every_s=log_every)
+        run_collect(cfg, on_start=lambda _planned, skipped: line.start(skipped),
+                    on_episode=lambda _result: line.advance())
+        line.finish()
+    print_summary(summarize(out))
+    typer.echo(f"wrote {plot_first_hold(out, out / 'first_hold.png', objects)}")
+
+
+def _collect_with_bar(cfg, run_collect) -> None:
+    """Run the collection under a live rich bar on stderr (episodes/s of this run and the ETA)."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
     columns = (TextColumn("collecting"), BarColumn(), MofNCompleteColumn(),
                TextColumn("{task.fields[rate]:.2f} episodes/s"), TimeRemainingColumn())
-    with Progress(*columns) as progress:
-        task = progress.add_task("collect", total=episodes, rate=0.0)
+    with Progress(*columns, console=Console(stderr=True)) as progress:
+        task = progress.add_task("collect", total=cfg.episodes, rate=0.0)
         new = [0]
 
         def start(_planned: int, skipped: int) -> None:
@@ -78,5 +103,3 @@ def collect(
             progress.update(task, rate=new[0] / max(progress.tasks[task].elapsed or 0.0, 1e-9))
 
         run_collect(cfg, on_start=start, on_episode=advance)
-    print_summary(summarize(out))
-    typer.echo(f"wrote {plot_first_hold(out, out / 'first_hold.png', objects)}")
