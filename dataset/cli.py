@@ -151,8 +151,9 @@ def import_csv_command(
     """Import the paper's tabular data groups (one row per group) into a LeRobot v3.0 dataset.
 
     Rows with the same `episode` value form one execution; without that column an execution runs up to and
-    including a row with stop = 1. Every bad row is reported by its line number and nothing is written (the
-    dataset is built beside --out and renamed into place at the end).
+    including a row with stop = 1, or until M changes or A falls back by more than 10 degrees. Every bad row is
+    reported by its line number and nothing is written (the dataset is built beside --out and renamed into place
+    at the end).
     """
     from graspprim.dataset.import_csv import CsvImportConfig, import_csv
 

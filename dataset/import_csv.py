@@ -18,9 +18,10 @@ column        needed    values
 ============  ========  ==========================================================================================
 
 **Episodes.** With an ``episode`` column, each run of rows sharing an id is one execution (an id may not come
-back after another one). Without it, an execution runs over consecutive rows up to and including a row with
-``stop = 1``; rows after the last such row form a final execution that never held. ``M`` must stay constant
-over an execution.
+back after another one), and ``M`` must stay constant over an execution. Without it, an execution runs over
+consecutive rows up to and including a row with ``stop = 1``, and also ends before a row whose ``M`` differs or
+whose angle ``A`` fell back by more than 10 degrees (the hand opened again for a new grasp); rows after the
+last such cut form a final execution, which may never have held.
 
 **Labels.** Without ``outcome``, it is derived from ``stop``: 0 (drop) before an execution's stop row, 1 (hold)
 from it on -- the stop label says nothing of crushing, so such a dataset has no crush. Without ``stop``, it is
@@ -59,6 +60,7 @@ from graspprim.dataset.schema import (
 __all__ = ["CsvImportConfig", "CsvImportError", "CsvImportResult", "import_csv", "parse_csv"]
 
 MAX_REPORTED = 20
+REOPEN_DEG = 10.0  # without an episode column, an angle falling back by more than this starts a new execution
 _ALIASES = {"a_deg": "a", "l_nm": "l", "label": "stop"}
 _M_BY_NAME = {name: m for m, name in PRIMITIVE_BY_M.items()}
 _OUTCOME_BY_NAME = {name: o for o, name in OUTCOME_NAMES.items()}
@@ -235,7 +237,7 @@ def _add_row(episodes: list[ParsedEpisode], seen: set[str], row: dict[str, str],
                                  "consecutive")
             seen.add(key)
             episodes.append(ParsedEpisode(key))
-    elif not episodes or episodes[-1].stop[-1:] == [1]:
+    elif not episodes or _starts_execution(episodes[-1], m, a):
         episodes.append(ParsedEpisode(str(len(episodes))))
     ep = episodes[-1]
     if ep.m and m != ep.m[0]:
@@ -261,6 +263,12 @@ def _add_row(episodes: list[ParsedEpisode], seen: set[str], row: dict[str, str],
     ep.load_nm.append(load)
     ep.stop.append(-1 if stop is None else stop)
     ep.outcome.append(-1 if outcome is None else outcome)
+
+
+def _starts_execution(previous: ParsedEpisode, m: int, a_deg: float) -> bool:
+    """Without an episode column: a row after a stop = 1 row, with another M, or whose angle fell back by more than
+    :data:`REOPEN_DEG` (the hand opened again) starts a new execution."""
+    return previous.stop[-1] == 1 or previous.m[-1] != m or a_deg < previous.a_deg[-1] - REOPEN_DEG
 
 
 def _labels(ep: ParsedEpisode, present: dict[str, bool]) -> tuple[np.ndarray, np.ndarray]:

@@ -215,7 +215,7 @@ def _columns(plan: FeaturePlan, arrays: dict[str, np.ndarray], notes: list[str])
                else arrays["observation.state"][:, plan.load_state_index])
         load = raw.astype(np.float32)
         if len(load) and np.isnan(load).all():
-            notes.append(f"motor load ({plan.load_source}) is NaN in every frame (no load sensor): treated as absent")
+            notes.append(f"lacks the motor load: {plan.load_source} is NaN in every frame (no load sensor)")
         else:
             data[LOAD_NAME] = load
             missing = int(pd.Series(np.isnan(load)).groupby(data["episode_index"]).all().sum())

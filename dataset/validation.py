@@ -76,7 +76,7 @@ def first_out_of_range(cols: dict[str, np.ndarray]) -> tuple[str, str, Any, int]
         bad = ~good(values)
         if bad.any():
             row = int(np.argwhere(bad)[0][0])
-            return label, what, values[bad].ravel()[0], row
+            return label, what, values[bad].ravel()[0].item(), row
     return None
 
 

@@ -78,3 +78,15 @@ def test_split_by_object_holds_out_whole_objects():
 def test_every_public_name_resolves():
     for name in dataset.__all__:
         assert getattr(dataset, name) is not None, name
+
+
+def test_a_group_carries_the_load_of_its_first_frame():
+    """L_Nm is not a key: it changes inside a group, and the group keeps what a policy sees when the group begins."""
+    frames = _frames([(0, 2, 0, 0, 0, 0), (0, 2, 0, 0, 0, 0), (0, 2, 1, 0, 0, 1), (0, 2, 1, 0, 0, 1),
+                      (1, 2, 1, 0, 0, 1)])
+    frames["L_Nm"] = np.array([0.20, 0.25, 0.61, 0.70, 0.33], np.float32)
+    groups = groups_view(frames.iloc[::-1])
+    assert list(groups["n_frames"]) == [2, 2, 1]
+    assert groups["L_Nm"].tolist() == pytest.approx([0.20, 0.61, 0.33])
+    assert groups["L_Nm"].dtype == np.float32
+    assert "L_Nm" not in groups_view(frames.drop(columns=["L_Nm"])).columns

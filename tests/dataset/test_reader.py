@@ -32,13 +32,13 @@ def dataset(pristine, tmp_path) -> Path:
 
 def test_frames_have_the_documented_columns(pristine):
     frames = load_frames(pristine)
-    expected = ["episode_index", "frame_index", "timestamp", *STATE_NAMES, "A_bin", "stop", "outcome"]
+    expected = ["episode_index", "frame_index", "timestamp", *STATE_NAMES, "A_bin", "stop", "outcome", "L_Nm"]
     assert list(frames.columns[: len(expected)]) == expected
     assert list(frames.columns[-4:]) == ["object", "category", "primitive", "task"]
     assert {"priv_squeeze_force_n", "priv_object_pos_world_z", "priv_touch_n_T7", "priv_vacuum_kpa_P0",
             "priv_trial_slip_m"} <= set(frames.columns)
     assert frames["priv_trial_slip_m"].isna().any() and frames["priv_trial_slip_m"].notna().any()
-    assert len(frames) == 90 and frames["A_deg"].dtype == "float32"
+    assert len(frames) == 90 and frames["A_deg"].dtype == "float32" and frames["L_Nm"].dtype == "float32"
 
 
 def test_episodes_table(pristine):
