@@ -163,6 +163,6 @@ def import_csv_command(
     except DatasetError as exc:
         typer.secho(f"error: {exc}", fg=typer.colors.RED, err=True)
         raise typer.Exit(2) from exc
-    typer.echo(f"wrote {result.out}: {result.episodes} executions, {result.rows} data groups")
+    typer.echo(f"wrote {result.out}: {result.episodes} execution(s), {result.rows} data groups")
     for note in result.notes:
         typer.echo(f"note: {note}")

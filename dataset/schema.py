@@ -69,8 +69,7 @@ SCHEMA_VERSION = 2
 SCHEMA_HISTORY = {
     1: "observation.state [M, T0..T7, P0..P7, A_deg], observation.angle_bin, label.stop, label.outcome, "
        "privileged.* (no version key in meta/info.json)",
-    2: "schema 1 plus observation.motor_load [L_Nm] (the drive servo's load reading, N·m); the first to name "
-       "its version in meta/info.json",
+    2: "schema 1 plus observation.motor_load [L_Nm] (the drive servo's load reading, N·m)",
 }
 # Features every dataset must hold; observation.angle_bin is derived from A_deg when absent, and the rest of
 # EPISODE_FEATURES (privileged.*, observation.motor_load) is optional.

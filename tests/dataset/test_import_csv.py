@@ -149,7 +149,7 @@ def test_cli_imports_and_the_dataset_trains_with_no_flag_beyond_the_path(groups,
     csv_path = _write_csv(tmp_path / "hand.csv", groups)
     result = CliRunner().invoke(app, ["import-csv", str(csv_path), "--out", str(tmp_path / "ds")])
     assert result.exit_code == 0, result.output
-    assert f"{N_EPISODES} executions, {len(groups)} data groups" in result.output
+    assert f"{N_EPISODES} execution(s), {len(groups)} data groups" in result.output
     if not main_app.registered_commands:
         _register()
     result = CliRunner().invoke(main_app, ["train", str(tmp_path / "ds"), "--model", "dt", "--out",
