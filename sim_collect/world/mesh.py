@@ -21,7 +21,6 @@ and for other file formats.
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import math
 from dataclasses import dataclass
@@ -125,8 +124,6 @@ def read_mesh(path: str | Path, label: str) -> tuple[np.ndarray, np.ndarray]:
 
 def _rotation(vertices: np.ndarray, faces: np.ndarray, rest: str | tuple[float, float, float]) -> np.ndarray:
     """3x3 rotation that puts the mesh in its rest orientation (before lowering it to the table)."""
-    from scipy.spatial.transform import Rotation
-
     if rest == "upright":
         return np.eye(3)
     if rest == "stable":
@@ -135,6 +132,8 @@ def _rotation(vertices: np.ndarray, faces: np.ndarray, rest: str | tuple[float, 
         mesh = trimesh.Trimesh(vertices, faces, process=False)
         transforms, probs = mesh.compute_stable_poses(n_samples=1, threshold=0.0)
         return np.asarray(transforms[int(np.argmax(probs))])[:3, :3] if len(probs) else np.eye(3)
+    from scipy.spatial.transform import Rotation
+
     return Rotation.from_euler("xyz", rest, degrees=True).as_matrix()
 
 
@@ -153,11 +152,19 @@ def prepare_mesh(path: str | Path, scale: tuple[float, float, float] = (1.0, 1.0
     """
     path = Path(path).resolve()
     stamp = path.stat().st_mtime_ns if path.is_file() else -1
-    return _prepare_cached(str(path), stamp, tuple(scale), rest if isinstance(rest, str) else tuple(rest), label)
+    key = (str(path), stamp, tuple(scale), rest if isinstance(rest, str) else tuple(rest))
+    if key not in _PREPARED:  # errors are not cached: they name the caller's label
+        if len(_PREPARED) >= _PREPARED_MAX:
+            _PREPARED.pop(next(iter(_PREPARED)))
+        _PREPARED[key] = _prepare(*key[:1], key[2], key[3], label)
+    return _PREPARED[key]
 
 
-@functools.lru_cache(maxsize=256)
-def _prepare_cached(path: str, _stamp: int, scale: tuple, rest: str | tuple, label: str) -> PreparedMesh:
+_PREPARED: dict[tuple, PreparedMesh] = {}
+_PREPARED_MAX = 512
+
+
+def _prepare(path: str, scale: tuple, rest: str | tuple, label: str) -> PreparedMesh:
     vertices, faces = read_mesh(path, label)
     vertices = vertices * np.asarray(scale)
     vertices = vertices @ _rotation(vertices, faces, rest).T

@@ -104,14 +104,21 @@ def merge_vertices(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray,
         return vertices, faces  # the caller reports empty or non-finite input
     tol = 1e-6 * max(float(np.linalg.norm(np.ptp(vertices, axis=0))), 1e-12)
     keys = np.round(vertices / tol).astype(np.int64)
-    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-    order = np.argsort(first)  # new index of each unique vertex, in order of first appearance
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    faces = rank[inverse.ravel()][faces]
+    order = np.lexsort(keys.T[::-1])  # equal vertices become neighbours (stable: first-seen first)
+    sorted_keys = keys[order]
+    new_group = np.ones(len(order), bool)
+    new_group[1:] = (sorted_keys[1:] != sorted_keys[:-1]).any(axis=1)
+    group = np.cumsum(new_group) - 1  # group of each sorted vertex
+    first = order[new_group]  # first-seen vertex of each group (lexsort is stable)
+    inverse = np.empty(len(order), np.int64)
+    inverse[order] = group
+    rank = np.empty(len(first), np.int64)  # groups renumbered in order of first appearance
+    rank[np.argsort(first)] = np.arange(len(first))
+    first = np.sort(first)
+    faces = rank[inverse][faces]
     faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])]
     used, faces = np.unique(faces, return_inverse=True)
-    return vertices[first[order]][used], faces.reshape(-1, 3)
+    return vertices[first][used], faces.reshape(-1, 3)
 
 
 def is_closed(faces: np.ndarray) -> bool:
