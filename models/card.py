@@ -2,8 +2,11 @@
 
 A card is a JSON object (``model_card.json``) with ``format`` :data:`CARD_FORMAT`, the ``task`` (``stop``,
 ``primitive``, or ``hold`` for a hold-ability model, whose card also carries its ``decision_threshold``), the
-model name, its input ``features`` and ``history``, the training ``dataset`` (path and a sha256 ``fingerprint``
-over its ``data/`` and ``meta/`` Parquet files), the ``training`` size, positives and time, a grouped 5-fold
+model name, its input set ``inputs`` (:mod:`graspprim.models.inputs`: ``paper`` or ``paper+load``; a card
+without the key was trained on ``paper``), its input ``features`` and ``history``, the training ``dataset``
+(path and a sha256 ``fingerprint`` over its ``data/`` and ``meta/`` Parquet files; trained on several datasets,
+``dataset`` holds their ``paths`` and one fingerprint over theirs, and ``datasets`` lists each with its name,
+path, fingerprint and row count), the ``training`` size, positives and time, a grouped 5-fold
 ``cv`` summary (:func:`graspprim.models.evaluation.card_cv.grouped_cv_summary`, or ``null``), package
 ``versions`` and ``created_at`` (UTC, ISO 8601).
 """
@@ -48,10 +51,25 @@ def package_versions() -> dict[str, str | None]:
     return out
 
 
+def _datasets_entry(datasets: list[tuple[str, Path, int]]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    listed = [{"name": name, "path": str(Path(path).resolve()), "fingerprint": dataset_fingerprint(path),
+               "n_rows": int(n)} for name, path, n in datasets]
+    if len(listed) == 1:
+        return {"path": listed[0]["path"], "fingerprint": listed[0]["fingerprint"]}, listed
+    digest = hashlib.sha256("\n".join(d["fingerprint"] for d in listed).encode())
+    return {"paths": [d["path"] for d in listed], "fingerprint": "sha256:" + digest.hexdigest()}, listed
+
+
 def build_card(*, task: str, model: str, estimator: Any, features: list[str], history: int | None,
                dataset: Path | None, n_rows: int, n_positives: int | None, fit_seconds: float,
-               seed: int, cv: dict[str, Any] | None, extra: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Assemble a model card (see the module docstring for the fields)."""
+               seed: int, cv: dict[str, Any] | None, extra: dict[str, Any] | None = None,
+               inputs: str | None = None, datasets: list[tuple[str, Path, int]] | None = None) -> dict[str, Any]:
+    """Assemble a model card (see the module docstring for the fields).
+
+    ``inputs`` is the stop model's input set (``None`` for the primitive chooser, which reads geometry);
+    ``datasets`` (name, folder, rows) replaces ``dataset`` when the model was trained on one or more datasets
+    through :func:`graspprim.models.sources.load_groups`.
+    """
     if task not in TASKS:
         raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
     classes = getattr(estimator, "classes_", None)
@@ -60,6 +78,7 @@ def build_card(*, task: str, model: str, estimator: Any, features: list[str], hi
         "task": task,
         "model": model,
         "estimator": f"{type(estimator).__module__}.{type(estimator).__qualname__}",
+        **({"inputs": inputs} if inputs is not None else {}),
         "features": list(features),
         "n_features": len(features),
         "history": history,
@@ -72,6 +91,8 @@ def build_card(*, task: str, model: str, estimator: Any, features: list[str], hi
         "versions": package_versions(),
         "created_at": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
     }
+    if datasets:
+        card["dataset"], card["datasets"] = _datasets_entry(datasets)
     if extra:
         card.update(extra)
     return card

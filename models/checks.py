@@ -98,7 +98,14 @@ def _check_temporal(est: Any) -> None:
     weights = getattr(est, "weights_", None)
     if weights is None:
         return
-    expected = {k: tuple(v.shape) for k, v in _GRUNet(21, int(est.hidden)).state_dict().items()}
+    from graspprim.models.features import n_current_features
+    from graspprim.models.inputs import INPUT_SETS
+
+    inputs = getattr(est, "inputs", "paper")
+    if inputs not in INPUT_SETS:
+        raise ArtifactError(f"TemporalClassifier has input set {inputs!r}; expected one of {list(INPUT_SETS)}")
+    n_inputs = n_current_features(inputs) + 1
+    expected = {k: tuple(v.shape) for k, v in _GRUNet(n_inputs, int(est.hidden)).state_dict().items()}
     got = {k: tuple(np.shape(v)) for k, v in weights.items()}
     if got != expected:
         raise ArtifactError(f"TemporalClassifier weights have shapes {got}, expected {expected}")

@@ -6,6 +6,8 @@ Examples::
     graspprim train /work/datasets/default_510 --model temporal --out artifacts/temporal --seed 1
     graspprim train /tmp/mix_all --model primitive --out artifacts/primitive
     graspprim train /work/datasets/default_510 --model hgb --target hold --out artifacts/hgb_hold
+    graspprim train out/ds_load --model dt --target hold --inputs paper+load --out artifacts/dt_load
+    graspprim train out/sim out/real_hand --model dt --out artifacts/dt_pooled
 
 Stop models (``dt, rf, hgb, logreg, temporal``) train on every paper-style group (label ``stop``) with the
 design matrix of :mod:`graspprim.models.features`. With ``--target hold`` they train on hold-ability
@@ -14,12 +16,14 @@ inner episode-grouped CV on the whole training set (:func:`graspprim.models.eval
 stops at the first group with ``predict_proba(X)[:, 1] >= decision_threshold``. ``primitive`` trains the
 primitive-choice tree of :mod:`graspprim.models.primitive` on a ``--primitive-mix all`` dataset with geometry.
 The folder gets ``model.skops`` and ``model_card.json`` (:mod:`graspprim.models.card`), including a cheap
-grouped CV summary unless ``--cv-folds 0``.
+grouped CV summary unless ``--cv-folds 0``. ``--inputs paper+load`` adds the servo load (see
+:mod:`graspprim.models.inputs`); several DATASET folders are trained on together (:mod:`graspprim.models.sources`).
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -31,38 +35,62 @@ TRAINABLE = ("dt", "rf", "hgb", "logreg", "temporal", "primitive")
 TARGETS = ("stop", "hold")
 
 
-def _train_stop(dataset: Path, model: str, seed: int, history: int, cv_folds: int) -> tuple[Any, dict[str, Any]]:
-    from graspprim.dataset.groups import groups_view
-    from graspprim.dataset.reader import load_frames
+def _stop_data(datasets: list[Path], model: str, inputs: str, history: int) -> tuple[Any, Any, Any, Any]:
+    """Groups of every dataset (``dataset`` column kept), sorted, and the model's design matrix on them."""
+    from graspprim.models.features import design_matrix
+    from graspprim.models.inputs import binned_load_for
+    from graspprim.models.sources import load_groups
+
+    groups = load_groups(datasets, inputs)
+    groups = groups.sort_values(["episode_index", "group_index"], kind="stable").reset_index(drop=True)
+    X, y, episodes = design_matrix(groups, history, inputs, binned_load_for(model))
+    return groups, X, y, episodes
+
+
+def _card_common(model: str, inputs: str, history: int, groups: Any, datasets: list[Path]) -> dict[str, Any]:
+    from graspprim.models.features import feature_names
+    from graspprim.models.inputs import binned_load_for
+    from graspprim.models.registry import MEMORYLESS
+    from graspprim.models.sources import DATASET_COLUMN, dataset_names
+
+    names = feature_names(history, inputs, binned_load_for(model))
+    n_current = len(feature_names(0, inputs))
+    counts = groups[DATASET_COLUMN].value_counts()
+    listed = [(name, path, int(counts.get(name, 0))) for name, path in zip(dataset_names(datasets), datasets,
+                                                                           strict=True)]
+    return {"features": names, "datasets": listed,
+            "extra": {"model_inputs": names[:n_current] if model in MEMORYLESS else names}}
+
+
+def _train_stop(datasets: list[Path], model: str, seed: int, history: int, cv_folds: int,
+                inputs: str = "paper") -> tuple[Any, dict[str, Any]]:
     from graspprim.models.card import build_card
     from graspprim.models.errors import DatasetColumnsError
     from graspprim.models.evaluation.card_cv import grouped_cv_summary
-    from graspprim.models.features import feature_names
-    from graspprim.models.registry import MEMORYLESS, make_estimator
+    from graspprim.models.registry import make_estimator
 
-    X, y, episodes = _design(groups_view(load_frames(dataset)), history)
+    groups, X, y, episodes = _stop_data(datasets, model, inputs, history)
     n_pos = int(y.sum())
     if n_pos == 0 or n_pos == len(y):
-        raise DatasetColumnsError(f"column 'stop' is {'0' if n_pos == 0 else '1'} in every group of {dataset}; "
-                                  "a stop classifier needs both positives and negatives")
+        raise DatasetColumnsError(f"column 'stop' is {'0' if n_pos == 0 else '1'} in every group of "
+                                  f"{', '.join(map(str, datasets))}; a stop classifier needs both positives and "
+                                  "negatives")
     start = time.perf_counter()
-    estimator = make_estimator(model, seed).fit(X, y)
+    estimator = make_estimator(model, seed, inputs).fit(X, y)
     fit_s = time.perf_counter() - start
-    cv = grouped_cv_summary(lambda: make_estimator(model, seed), X, y, episodes, cv_folds, seed) if cv_folds else None
-    names = feature_names(history)
-    extra = {"model_inputs": names[:20] if model in MEMORYLESS else names, "label": "stop"}
-    card = build_card(task="stop", model=model, estimator=estimator, features=names, history=history,
-                      dataset=dataset, n_rows=len(y), n_positives=n_pos, fit_seconds=fit_s, seed=seed, cv=cv,
-                      extra=extra)
+    cv = (grouped_cv_summary(lambda: make_estimator(model, seed, inputs), X, y, episodes, cv_folds, seed)
+          if cv_folds else None)
+    common = _card_common(model, inputs, history, groups, datasets)
+    card = build_card(task="stop", model=model, estimator=estimator, features=common["features"], history=history,
+                      dataset=None, n_rows=len(y), n_positives=n_pos, fit_seconds=fit_s, seed=seed, cv=cv,
+                      extra={**common["extra"], "label": "stop"}, inputs=inputs, datasets=common["datasets"])
     return estimator, card
 
 
-def _train_hold(dataset: Path, model: str, seed: int, history: int, cv_folds: int,
-                inner_folds: int = 2) -> tuple[Any, dict[str, Any]]:
+def _train_hold(datasets: list[Path], model: str, seed: int, history: int, cv_folds: int,
+                inputs: str = "paper", inner_folds: int = 2) -> tuple[Any, dict[str, Any]]:
     import numpy as np
 
-    from graspprim.dataset.groups import groups_view
-    from graspprim.dataset.reader import load_frames
     from graspprim.models.card import build_card
     from graspprim.models.errors import DatasetColumnsError, ModelsError
     from graspprim.models.evaluation.card_cv import grouped_cv_summary
@@ -75,20 +103,17 @@ def _train_hold(dataset: Path, model: str, seed: int, history: int, cv_folds: in
         hold_target,
         tune_tau,
     )
-    from graspprim.models.features import feature_names
-    from graspprim.models.registry import MEMORYLESS, make_estimator
+    from graspprim.models.registry import make_estimator
 
-    groups = groups_view(load_frames(dataset))
-    groups = groups.sort_values(["episode_index", "group_index"], kind="stable").reset_index(drop=True)
-    X, _, episodes = _design(groups, history)
+    groups, X, _, episodes = _stop_data(datasets, model, inputs, history)
     y = hold_target(groups)
     n_pos = int(y.sum())
     if n_pos == 0 or n_pos == len(y):
         raise DatasetColumnsError(f"column 'outcome' is {'never' if n_pos == 0 else 'always'} 1 (hold) in the groups "
-                                  f"of {dataset}; a hold-ability classifier needs both")
+                                  f"of {', '.join(map(str, datasets))}; a hold-ability classifier needs both")
 
     def make() -> Any:
-        return make_estimator(model, seed)
+        return make_estimator(model, seed, inputs)
 
     start = time.perf_counter()
     estimator = make().fit(X, y)
@@ -105,23 +130,17 @@ def _train_hold(dataset: Path, model: str, seed: int, history: int, cv_folds: in
                                                        inner_folds, TAU_GRID), groups)
             cv["hold_policy"] = {"outcome_rates": scores["outcome_rates"]["overall"], "tau": scores["tau"],
                                  "tau_per_fold": scores["tau_per_fold"], "roc_auc": scores["roc_auc"]}
-    names = feature_names(history)
-    extra = {"model_inputs": names[:20] if model in MEMORYLESS else names,
+    common = _card_common(model, inputs, history, groups, datasets)
+    extra = {**common["extra"],
              "label": "hold-ability: outcome == 1 (stopping at this group holds)",
              "decision_threshold": tau, "decision_rule": POLICY,
              "threshold_tuning": {"grid": list(TAU_GRID), "inner_folds": inner_folds, "seed": seed,
                                   "objective": "stop-at-first-positive hold rate on inner episode-grouped folds "
                                                "of the whole training set"}}
-    card = build_card(task="hold", model=model, estimator=estimator, features=names, history=history,
-                      dataset=dataset, n_rows=len(y), n_positives=n_pos, fit_seconds=fit_s, seed=seed, cv=cv,
-                      extra=extra)
+    card = build_card(task="hold", model=model, estimator=estimator, features=common["features"], history=history,
+                      dataset=None, n_rows=len(y), n_positives=n_pos, fit_seconds=fit_s, seed=seed, cv=cv,
+                      extra=extra, inputs=inputs, datasets=common["datasets"])
     return estimator, card
-
-
-def _design(groups: Any, history: int) -> tuple[Any, Any, Any]:
-    from graspprim.models.features import design_matrix
-
-    return design_matrix(groups, history)
 
 
 def _train_primitive(dataset: Path, seed: int, cv_folds: int) -> tuple[Any, dict[str, Any]]:
@@ -149,20 +168,26 @@ def _train_primitive(dataset: Path, seed: int, cv_folds: int) -> tuple[Any, dict
     return estimator, card
 
 
-def train_model(dataset: Path, model: str, out: Path, seed: int = 0, history: int = 8,
-                cv_folds: int = 5, target: str = "stop") -> dict[str, Any]:
-    """Fit ``model`` on ``dataset`` and write the artifact folder ``out``; returns the model card.
+def train_model(dataset: Path | Sequence[Path], model: str, out: Path, seed: int = 0, history: int = 8,
+                cv_folds: int = 5, target: str = "stop", inputs: str = "paper") -> dict[str, Any]:
+    """Fit ``model`` on one or several datasets and write the artifact folder ``out``; returns the model card.
 
     ``target`` is ``stop`` (the paper's label) or ``hold`` (hold-ability, ``outcome == 1``, with a tuned
-    ``decision_threshold`` in the card); the primitive chooser only has ``stop``.
+    ``decision_threshold`` in the card); the primitive chooser only has ``stop`` and reads one dataset.
+    ``inputs`` is the stop model's input set (:mod:`graspprim.models.inputs`): ``paper`` (the default, the
+    paper's {M, T, P, A}) or ``paper+load`` (adds the servo load ``L_Nm``). Several datasets are stacked with a
+    ``dataset`` column (:func:`graspprim.models.sources.load_groups`) and listed in the card.
 
     Raises:
-        ModelsError: unknown model name (listing :data:`TRAINABLE`) or target (listing :data:`TARGETS`).
-        DatasetColumnsError: the dataset cannot train this model (no positives, no geometry...).
+        ModelsError: unknown model name (listing :data:`TRAINABLE`), target (listing :data:`TARGETS`) or input
+            set; several datasets for the primitive chooser.
+        DatasetColumnsError: the dataset cannot train this model (no positives, no geometry, no ``L_Nm`` for
+            ``paper+load``...).
         DatasetFormatError: the dataset files break the schema.
     """
     from graspprim.models.artifacts import save_artifact
     from graspprim.models.errors import ModelsError
+    from graspprim.models.inputs import check_inputs
 
     if model not in TRAINABLE:
         raise ModelsError(f"unknown model {model!r}; expected one of {list(TRAINABLE)}")
@@ -170,20 +195,28 @@ def train_model(dataset: Path, model: str, out: Path, seed: int = 0, history: in
         raise ModelsError(f"history must be >= 0, got {history}")
     if target not in TARGETS:
         raise ModelsError(f"unknown target {target!r}; expected one of {list(TARGETS)}")
+    check_inputs(inputs)
+    datasets = [Path(dataset)] if isinstance(dataset, str | Path) else [Path(d) for d in dataset]
+    if not datasets:
+        raise ModelsError("no dataset given")
     if model == "primitive" and target != "stop":
         raise ModelsError("the primitive chooser has no hold target; use --target stop (the default)")
     if model == "primitive":
-        estimator, card = _train_primitive(Path(dataset), seed, cv_folds)
+        if len(datasets) != 1 or inputs != "paper":
+            raise ModelsError("the primitive chooser reads the geometry of one dataset; give one DATASET and no "
+                              "--inputs")
+        estimator, card = _train_primitive(datasets[0], seed, cv_folds)
     elif target == "hold":
-        estimator, card = _train_hold(Path(dataset), model, seed, history, cv_folds)
+        estimator, card = _train_hold(datasets, model, seed, history, cv_folds, inputs)
     else:
-        estimator, card = _train_stop(Path(dataset), model, seed, history, cv_folds)
+        estimator, card = _train_stop(datasets, model, seed, history, cv_folds, inputs)
     save_artifact(estimator, card, Path(out))
     return card
 
 
 def train(
-    dataset: Path = typer.Argument(..., help="Dataset folder (LeRobot v3.0, written by graspprim collect)."),
+    datasets: list[Path] = typer.Argument(..., help="Dataset folder(s) (LeRobot v3.0, written by graspprim collect); "
+                                          "several are stacked, each row keeping its dataset's name."),
     model: str = typer.Option(..., "--model", help="dt | rf | hgb | logreg | temporal | primitive."),
     out: Path = typer.Option(..., "--out", help="Artifact folder to write (model.skops + model_card.json)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the model and of the CV folds."),
@@ -191,9 +224,14 @@ def train(
     cv_folds: int = typer.Option(5, "--cv-folds", help="Folds of the grouped CV summary in the card (0: none)."),
     target: str = typer.Option("stop", "--target", help="stop (the paper's label) | hold (hold-ability, "
                                "outcome == 1, with a tuned decision_threshold)."),
+    inputs: str = typer.Option("paper", "--inputs", help="Input set: paper (the paper's {M, T, P, A}, the "
+                               "default) | paper+load (adds the servo load L_Nm; the tree reads it in 0.05 N·m "
+                               "bins, the other models raw). The card records it."),
 ) -> None:
-    """Train a stop classifier (or the primitive chooser) on a dataset and write a model artifact folder."""
-    card = train_model(dataset, model, out, seed=seed, history=history, cv_folds=cv_folds, target=target)
+    """Train a stop classifier (or the primitive chooser) on one or several datasets and write a model artifact
+    folder."""
+    card = train_model(datasets, model, out, seed=seed, history=history, cv_folds=cv_folds, target=target,
+                       inputs=inputs)
     cv = card.get("cv") or {}
     if card["task"] == "hold":
         hp = cv.get("hold_policy")
@@ -206,5 +244,7 @@ def train(
     else:
         summary = (f"held-out objects: hold rate {cv['classifier_hold_rate']:.3f} vs rule {cv['rule_hold_rate']:.3f}"
                    if cv else "no CV summary")
-    typer.echo(f"wrote {out}: {card['model']} on {card['training']['n_rows']} rows in "
+    where = f" from {len(card['datasets'])} datasets" if len(card.get("datasets") or ()) > 1 else ""
+    typer.echo(f"wrote {out}: {card['model']} ({card.get('inputs', 'paper')} inputs) on "
+               f"{card['training']['n_rows']} rows{where} in "
                f"{card['training']['fit_seconds']:.2f} s; {summary}")

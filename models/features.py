@@ -6,6 +6,10 @@ of :func:`design_matrix` is that current group followed by the ``history`` previ
 (most recent first), each slot with a validity flag that is 0 where the episode had not yet reached that far
 back (the slot's features are then zero). Memoryless models read only the first :func:`n_current_features`
 columns (:class:`CurrentGroup`), so every model of the registry takes the same X.
+
+The input set (:mod:`graspprim.models.inputs`) chooses what a group holds: ``paper`` is the 20 columns above
+(unchanged, bit for bit); ``paper+load`` appends the servo load as a 21st column, ``L_bin`` (0.05 N·m bins) for
+the decision tree or ``L_Nm`` (raw N·m) for every other model, and each history slot grows by the same column.
 """
 
 from __future__ import annotations
@@ -16,8 +20,10 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_array, check_is_fitted
 
 from graspprim.models.errors import DatasetColumnsError
+from graspprim.models.inputs import DEFAULT_INPUTS, LOAD_COLUMN, check_inputs, has_load, load_bins, require_inputs
 
-__all__ = ["GROUP_FEATURES", "CurrentGroup", "design_matrix", "feature_names", "history_of", "n_current_features"]
+__all__ = ["GROUP_FEATURES", "CurrentGroup", "current_features", "design_matrix", "feature_names", "group_features",
+           "history_of", "n_current_features"]
 
 TACTILE = [f"T{i}" for i in range(8)]
 SUCTION = [f"P{i}" for i in range(8)]
@@ -27,31 +33,41 @@ N_ANGLE_BINS = 36
 _REQUIRED = ["episode_index", "group_index", "M", *TACTILE, *SUCTION, "A_bin", "stop"]
 
 
-def n_current_features() -> int:
-    """Number of columns of the current group at the front of X (``len(GROUP_FEATURES)``, 20)."""
-    return len(GROUP_FEATURES)
+def group_features(inputs: str = DEFAULT_INPUTS, binned_load: bool = False) -> list[str]:
+    """Columns of one group for an input set: :data:`GROUP_FEATURES`, plus ``L_bin`` (binned) or ``L_Nm`` (raw)
+    for ``paper+load``."""
+    if not has_load(inputs):
+        return list(GROUP_FEATURES)
+    return [*GROUP_FEATURES, "L_bin" if binned_load else LOAD_COLUMN]
 
 
-def feature_names(history: int = 8) -> list[str]:
-    """Column names of :func:`design_matrix` output: ``GROUP_FEATURES``, then ``lag{j}_<feature>`` and
+def n_current_features(inputs: str = DEFAULT_INPUTS) -> int:
+    """Number of columns of the current group at the front of X (20 for ``paper``, 21 for ``paper+load``)."""
+    return len(GROUP_FEATURES) + (1 if has_load(inputs) else 0)
+
+
+def feature_names(history: int = 8, inputs: str = DEFAULT_INPUTS, binned_load: bool = False) -> list[str]:
+    """Column names of :func:`design_matrix` output: :func:`group_features`, then ``lag{j}_<feature>`` and
     ``lag{j}_valid`` for j = 1..history (lag 1 is the previous group)."""
-    names = list(GROUP_FEATURES)
+    group = group_features(inputs, binned_load)
+    names = list(group)
     for j in range(1, history + 1):
-        names += [f"lag{j}_{f}" for f in GROUP_FEATURES] + [f"lag{j}_valid"]
+        names += [f"lag{j}_{f}" for f in group] + [f"lag{j}_valid"]
     return names
 
 
-def history_of(n_features: int) -> int:
-    """History length k of an X with ``n_features`` columns (inverse of ``len(feature_names(k))``).
+def history_of(n_features: int, inputs: str = DEFAULT_INPUTS) -> int:
+    """History length k of an X with ``n_features`` columns (inverse of ``len(feature_names(k, inputs))``).
 
     Raises:
-        DatasetColumnsError: if ``n_features`` is not ``20 + 21 k`` for some k >= 0.
+        DatasetColumnsError: if ``n_features`` is not ``f + (f + 1) k`` for some k >= 0 (f = 20 for ``paper``,
+            21 for ``paper+load``).
     """
-    per_slot = n_current_features() + 1
-    k, rest = divmod(n_features - n_current_features(), per_slot)
-    if n_features < n_current_features() or rest:
-        raise DatasetColumnsError(f"X has {n_features} columns; expected {n_current_features()} + "
-                                  f"{per_slot} * history (see models.features.design_matrix)")
+    f = n_current_features(inputs)
+    k, rest = divmod(n_features - f, f + 1)
+    if n_features < f or rest:
+        raise DatasetColumnsError(f"X has {n_features} columns; expected {f} + {f + 1} * history for input set "
+                                  f"{inputs!r} (see models.features.design_matrix)")
     return k
 
 
@@ -76,44 +92,59 @@ def _check_groups(groups: pd.DataFrame) -> None:
         raise DatasetColumnsError("column 'stop' must be 0 or 1")
 
 
-def current_features(groups: pd.DataFrame) -> np.ndarray:
+def current_features(groups: pd.DataFrame, inputs: str = DEFAULT_INPUTS, binned_load: bool = False) -> np.ndarray:
     """The current-group block of X.
 
     Args:
-        groups: Table with ``M, T0..T7, P0..P7, A_bin`` (switches are thresholded at 0.5).
+        groups: Table with ``M, T0..T7, P0..P7, A_bin`` (switches are thresholded at 0.5), and ``L_Nm`` for
+            ``paper+load``.
+        inputs: Input set (:data:`graspprim.models.inputs.INPUT_SETS`).
+        binned_load: Encode L as its 0.05 N·m bin (the tree) instead of raw N·m.
 
     Returns:
-        float32 array of shape (n, 20) in the order of :data:`GROUP_FEATURES`.
+        float32 array of shape (n, 20) (``paper``) or (n, 21) in the order of :func:`group_features`.
     """
     m = groups["M"].to_numpy(np.int64)
     one_hot = (m[:, None] == np.arange(1, 4)[None, :]).astype(np.float32)
     bits = (groups[TACTILE + SUCTION].to_numpy(np.float64) >= 0.5).astype(np.float32)
     a_bin = groups["A_bin"].to_numpy(np.float32)[:, None]
-    return np.concatenate([one_hot, bits, a_bin], axis=1)
+    blocks = [one_hot, bits, a_bin]
+    if has_load(inputs):
+        load = groups[LOAD_COLUMN].to_numpy(np.float64)
+        blocks.append((load_bins(load) if binned_load else load).astype(np.float32)[:, None])
+    return np.concatenate(blocks, axis=1)
 
 
-def design_matrix(groups: pd.DataFrame, history: int = 8) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def design_matrix(groups: pd.DataFrame, history: int = 8, inputs: str = DEFAULT_INPUTS,
+                  binned_load: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rows of current group + history for every group of every episode.
 
     Args:
         groups: Paper-style groups (:func:`graspprim.dataset.groups.groups_view`), with at least
             ``episode_index, group_index, M, T0..T7, P0..P7, A_bin, stop``.
         history: Number k >= 0 of previous groups of the same episode appended to each row.
+        inputs: Input set: ``paper`` (the paper's group, the default) or ``paper+load`` (needs ``L_Nm``).
+        binned_load: With ``paper+load``, the tree's encoding of L (its 0.05 N·m bin) instead of raw N·m.
 
     Returns:
-        ``(X, y, groups)``: X float32 of shape (n, 20 + 21 k) with columns :func:`feature_names`, y int64 (n,)
+        ``(X, y, groups)``: X float32 of shape (n, f + (f + 1) k) with columns :func:`feature_names`
+        (f = 20 for ``paper``, 21 for ``paper+load``), y int64 (n,)
         the ``stop`` label, and the int64 ``episode_index`` (n,) for grouped splits. Rows are sorted by episode,
         then group.
 
     Raises:
-        DatasetColumnsError: naming a missing column, a non-numeric dtype, missing values or values out of range.
+        DatasetColumnsError: naming a missing column (``L_Nm`` for ``paper+load``, with what to do), a
+            non-numeric dtype, missing values or values out of range.
+        ModelsError: an unknown input set.
         ValueError: if ``history`` is negative.
     """
     if not isinstance(history, int | np.integer) or history < 0:
         raise ValueError(f"history must be an int >= 0, got {history!r}")
+    check_inputs(inputs)
     _check_groups(groups)
+    require_inputs(groups, inputs)
     df = groups.sort_values(["episode_index", "group_index"], kind="stable").reset_index(drop=True)
-    cur = current_features(df)
+    cur = current_features(df, inputs, binned_load)
     n, f = cur.shape
     episode = df["episode_index"].to_numpy(np.int64)
     blocks = [cur]
@@ -155,5 +186,5 @@ class CurrentGroup(TransformerMixin, BaseEstimator):
         return X[:, : self.n_features]
 
     def get_feature_names_out(self, input_features=None) -> np.ndarray:  # noqa: ARG002
-        """Names of the kept columns (:data:`GROUP_FEATURES` order)."""
-        return np.asarray(GROUP_FEATURES[: self.n_features], dtype=object)
+        """Names of the kept columns (:data:`GROUP_FEATURES` order, then ``L`` for a ``paper+load`` group)."""
+        return np.asarray([*GROUP_FEATURES, "L"][: self.n_features], dtype=object)

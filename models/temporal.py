@@ -26,6 +26,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_array, check_is_fitted, check_X_y
 
 from graspprim.models.features import N_ANGLE_BINS, history_of, n_current_features
+from graspprim.models.inputs import DEFAULT_INPUTS, check_inputs
 
 __all__ = ["TemporalClassifier"]
 
@@ -41,18 +42,20 @@ class _GRUNet(torch.nn.Module):
         return self.head(h[-1]).squeeze(-1)
 
 
-def windows_from_X(X: np.ndarray, history: int) -> np.ndarray:
+def windows_from_X(X: np.ndarray, history: int, inputs: str = DEFAULT_INPUTS) -> np.ndarray:
     """Reshape design-matrix rows into windows.
 
     Args:
-        X: float32 (n, 20 + 21 k) from :func:`design_matrix`.
+        X: float32 (n, f + (f + 1) k) from :func:`design_matrix` (f = 20 for ``paper``, 21 for ``paper+load``).
         history: Number of lags to use (<= k of X).
+        inputs: Input set of X.
 
     Returns:
-        float32 (n, history + 1, 21): oldest lag first, current group last; the last input is the validity
-        flag (1 for the current group); ``A_bin`` is scaled to [0, 1].
+        float32 (n, history + 1, f + 1): oldest lag first, current group last; the last input is the validity
+        flag (1 for the current group); ``A_bin`` is scaled to [0, 1]; the raw load L (N·m, ``paper+load``)
+        stays as it is (its range, ~0-2.5, is already that of the other inputs).
     """
-    f = n_current_features()
+    f = n_current_features(inputs)
     n = X.shape[0]
     out = np.zeros((n, history + 1, f + 1), np.float32)
     out[:, history, :f] = X[:, :f]
@@ -60,7 +63,7 @@ def windows_from_X(X: np.ndarray, history: int) -> np.ndarray:
     for j in range(1, history + 1):
         start = f + (f + 1) * (j - 1)
         out[:, history - j, :] = X[:, start:start + f + 1]
-    out[:, :, f - 1] /= N_ANGLE_BINS - 1
+    out[:, :, 19] /= N_ANGLE_BINS - 1  # A_bin is column 19 in every input set
     return out
 
 
@@ -78,11 +81,15 @@ class TemporalClassifier(ClassifierMixin, BaseEstimator):
         class_weight: ``"balanced"`` (positive weight n_neg / n_pos) or ``None``.
         threshold: Decision threshold on ``p(stop)`` used by :meth:`predict`.
         random_state: Seed of initialisation, shuffling and the validation split.
+        inputs: Input set of the X it reads (``paper`` or ``paper+load``; the slot width follows from it).
     """
+
+    inputs = DEFAULT_INPUTS  # class default: estimators saved before input sets existed read ``paper``
 
     def __init__(self, history: int | None = None, hidden: int = 32, max_epochs: int = 60, patience: int = 8,
                  batch_size: int = 256, learning_rate: float = 3e-3, val_fraction: float = 0.2,
-                 class_weight: str | None = "balanced", threshold: float = 0.5, random_state: int = 0) -> None:
+                 class_weight: str | None = "balanced", threshold: float = 0.5, random_state: int = 0,
+                 inputs: str = DEFAULT_INPUTS) -> None:
         self.history = history
         self.hidden = hidden
         self.max_epochs = max_epochs
@@ -93,27 +100,27 @@ class TemporalClassifier(ClassifierMixin, BaseEstimator):
         self.class_weight = class_weight
         self.threshold = threshold
         self.random_state = random_state
+        self.inputs = inputs
 
     # -- helpers -------------------------------------------------------------------------------------------
     def _history_for(self, n_features: int) -> int:
-        k = history_of(n_features)
+        k = history_of(n_features, self.inputs)
         if self.history is None:
             return k
         if not 0 <= self.history <= k:
             raise ValueError(f"history={self.history} but X carries {k} lags")
         return int(self.history)
 
-    @staticmethod
-    def _episodes(X: np.ndarray, groups) -> np.ndarray:
+    def _episodes(self, X: np.ndarray, groups) -> np.ndarray:
         if groups is not None:
             return np.asarray(groups)
-        f = n_current_features()
+        f = n_current_features(self.inputs)
         if X.shape[1] > f:  # lag1_valid == 0 marks the first group of an episode
             return np.cumsum(X[:, 2 * f] < 0.5)
         return np.arange(X.shape[0]) // 50  # no history: contiguous blocks stand in for episodes
 
     def _build(self) -> _GRUNet:
-        net = _GRUNet(n_current_features() + 1, self.hidden)
+        net = _GRUNet(n_current_features(self.inputs) + 1, self.hidden)
         net.load_state_dict({k: torch.from_numpy(np.array(v)) for k, v in self.weights_.items()})
         net.eval()
         return net
@@ -132,6 +139,7 @@ class TemporalClassifier(ClassifierMixin, BaseEstimator):
             ``best_val_loss_``.
         """
         X, y = check_X_y(X, y, dtype=np.float32)
+        check_inputs(self.inputs)
         check_classification_targets(y)
         self.classes_, y_idx = np.unique(y, return_inverse=True)
         if len(self.classes_) != 2:
@@ -140,7 +148,7 @@ class TemporalClassifier(ClassifierMixin, BaseEstimator):
             raise ValueError(f"class_weight must be 'balanced' or None, got {self.class_weight!r}")
         self.n_features_in_ = X.shape[1]
         self.history_ = self._history_for(X.shape[1])
-        windows = windows_from_X(X, self.history_)
+        windows = windows_from_X(X, self.history_, self.inputs)
         target = y_idx.astype(np.float32)
         rng = np.random.default_rng(self.random_state)
         episodes = self._episodes(X, groups)
@@ -210,7 +218,8 @@ class TemporalClassifier(ClassifierMixin, BaseEstimator):
         if getattr(self, "_net", None) is None:
             self._net = self._build()
         with torch.no_grad():
-            logits = self._net(torch.from_numpy(windows_from_X(X, self.history_))).numpy().astype(np.float64)
+            windows = torch.from_numpy(windows_from_X(X, self.history_, self.inputs))
+            logits = self._net(windows).numpy().astype(np.float64)
         p = 1.0 / (1.0 + np.exp(-logits))
         return np.column_stack([1.0 - p, p])
 

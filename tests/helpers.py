@@ -27,8 +27,13 @@ OBJECTS = [("cup_a", "cup", True), ("cup_b", "cup", True), ("apple", "fruit", Fa
            ("book", "flat", False), ("bottle", "container", False)]
 
 
-def synthetic_groups(n_episodes: int = 60, seed: int = 2345) -> pd.DataFrame:
-    """A groups table shaped like ``groups_view``: switches close one by one, hold at k switches, crush later."""
+def synthetic_groups(n_episodes: int = 60, seed: int = 2345, load: bool = False) -> pd.DataFrame:
+    """A groups table shaped like ``groups_view``: switches close one by one, hold at k switches, crush later.
+
+    With ``load`` it also has the servo load ``L_Nm`` (N·m): ~0.2 while closing freely, rising with the number
+    of touching switches and with every group the hand keeps squeezing after the hold begins, highest in the
+    crush groups (drawn from a separate generator, so every other column is the same as without it).
+    """
     rng = np.random.default_rng(seed)
     rows = []
     for ep in range(n_episodes):
@@ -55,4 +60,18 @@ def synthetic_groups(n_episodes: int = 60, seed: int = 2345) -> pd.DataFrame:
     df = pd.DataFrame(rows)
     for c in ("object", "category", "primitive", "task"):
         df[c] = df[c].astype("string")
+    if load:
+        df["L_Nm"] = _synthetic_load(df, seed)
     return df
+
+
+def _synthetic_load(df: pd.DataFrame, seed: int) -> np.ndarray:
+    """Servo load per group (N·m): free closing ~0.2, + 0.06 per touching switch, + 0.12 per group squeezed since
+    the first hold, + 0.5 in crush groups, + 0.02 noise; float64."""
+    rng = np.random.default_rng(seed + 7919)
+    touching = df[[f"T{i}" for i in range(8)]].to_numpy().sum(axis=1)
+    holding = (df["outcome"] >= 1).to_numpy()
+    since = holding.astype(np.int64)
+    since = pd.Series(since).groupby(df["episode_index"].to_numpy()).cumsum().to_numpy()
+    load = 0.2 + 0.06 * touching + 0.12 * np.maximum(since - 1, 0) + 0.5 * (df["outcome"] == 2).to_numpy()
+    return np.round(load + rng.normal(0.0, 0.02, len(df)), 4).astype(np.float64)

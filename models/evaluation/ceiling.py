@@ -7,6 +7,10 @@ sorts the distinct input vectors by their share of positives and says *stop* for
 Neyman–Pearson ordering of the empirical class ratio). Its in-sample ROC bounds every memoryless classifier's
 ROC on the same rows — a cross-validated tree can only do worse. When this ceiling is below the paper's
 recall/specificity, no memoryless model can reach them on these labels: the sensors do not tell the moment.
+
+Each input set has its own ceiling (:mod:`graspprim.models.inputs`): ``paper`` keys a group by the paper's
+discretised inputs; ``paper+load`` adds the servo load in the tree's 0.05 N·m bins (a raw reading is almost
+never repeated, so the lookup table over raw values would memorise every row and bound nothing).
 """
 
 from __future__ import annotations
@@ -18,12 +22,21 @@ import numpy as np
 import pandas as pd
 
 from graspprim.dataset.groups import GROUP_KEY_COLUMNS
+from graspprim.models.inputs import (
+    DEFAULT_INPUTS,
+    LOAD_COLUMN,
+    check_inputs,
+    describe,
+    has_load,
+    load_bins,
+    require_inputs,
+)
 
 __all__ = ["memoryless_ceiling"]
 
 
 def memoryless_ceiling(groups: pd.DataFrame, recalls: Sequence[float] = (0.907, 0.97),
-                       label: str = "stop") -> dict[str, Any]:
+                       label: str = "stop", inputs: str = DEFAULT_INPUTS) -> dict[str, Any]:
     """Best specificity reachable at each recall by any function of the current group's inputs.
 
     Args:
@@ -31,9 +44,11 @@ def memoryless_ceiling(groups: pd.DataFrame, recalls: Sequence[float] = (0.907, 
             ``M, T0..T7, P0..P7, A_bin`` and ``label``.
         recalls: Target recalls (fractions in (0, 1]).
         label: The binary label column (``stop``: the paper's label).
+        inputs: Input set whose inputs key a group (``paper+load`` adds the load bin; needs ``L_Nm``).
 
     Returns:
-        ``{"n_input_vectors", "n_ambiguous_vectors", "roc_auc", "at_recall": [{"recall", "specificity"}],
+        ``{"inputs", "inputs_description",
+        "n_input_vectors", "n_ambiguous_vectors", "roc_auc", "at_recall": [{"recall", "specificity"}],
         "best_balanced_accuracy"}``: ``n_ambiguous_vectors`` counts input vectors seen with both labels;
         ``specificity`` is the ceiling at ``recall`` (the lookup table's in-sample ROC, taking whole input
         vectors in order, so the recall reached may exceed the target).
@@ -47,7 +62,11 @@ def memoryless_ceiling(groups: pd.DataFrame, recalls: Sequence[float] = (0.907, 
     n_pos, n_neg = int(y.sum()), int(len(y) - y.sum())
     if n_pos == 0 or n_neg == 0:
         raise ValueError(f"column {label!r} needs both positive and negative rows (got {n_pos} / {n_neg})")
+    check_inputs(inputs)
+    require_inputs(groups, inputs)
     keys = groups[GROUP_KEY_COLUMNS].to_numpy(np.int64)
+    if has_load(inputs):
+        keys = np.column_stack([keys, load_bins(groups[LOAD_COLUMN].to_numpy(np.float64))])
     _, inverse = np.unique(keys, axis=0, return_inverse=True)
     inverse = inverse.ravel()
     pos = np.bincount(inverse, weights=y).astype(np.int64)
@@ -61,6 +80,8 @@ def memoryless_ceiling(groups: pd.DataFrame, recalls: Sequence[float] = (0.907, 
         at_recall.append({"recall": float(tpr[k]), "target_recall": float(target),
                           "specificity": float(1.0 - fpr[k])})
     return {
+        "inputs": inputs,
+        "inputs_description": describe(inputs),
         "n_input_vectors": int(len(pos)),
         "n_ambiguous_vectors": int(np.sum((pos > 0) & (neg > 0))),
         "roc_auc": float(np.trapezoid(tpr, fpr)),

@@ -4,9 +4,13 @@ Examples::
 
     graspprim report /work/datasets/default_510 --out report/            # every model, 10 folds
     graspprim report out/ds --out report/ --models dt,rf --folds 5 --seed 1
+    graspprim report out/ds_load --out report/ --inputs paper,paper+load   # both input sets side by side
+    graspprim report out/sim out/real_hand --out report/                   # per dataset, pooled, leave-one-out
 
 The output folder gets ``metrics.json``, one PNG per figure and ``index.html``, a self-contained page (the
-PNGs are embedded as data URIs, so it can be mailed on its own).
+PNGs are embedded as data URIs, so it can be mailed on its own). By default every input set the data supports
+is run (``paper``, and ``paper+load`` when the datasets record the servo load ``L_Nm``); several datasets are
+stacked with a ``dataset`` column, scored per dataset and pooled, and add the leave-one-dataset-out split.
 """
 
 from __future__ import annotations
@@ -37,24 +41,28 @@ def parse_models(models: str) -> tuple[str, ...]:
 
 
 def report(
-    dataset: Path = typer.Argument(..., help="Dataset folder (LeRobot v3.0 layout, from `graspprim collect`)."),
+    datasets: list[Path] = typer.Argument(..., help="Dataset folder(s) (LeRobot v3.0 layout, from `graspprim "
+                                          "collect`); with several, per-dataset rows and leave-one-dataset-out."),
     out: Path = typer.Option(..., "--out", help="Output folder for index.html, PNGs and metrics.json."),
     models: str = typer.Option("dt,rf,hgb,logreg,temporal", "--models", help="Comma-separated registry names."),
     seed: int = typer.Option(0, "--seed", help="Seed of fold shuffling and of the models."),
     folds: int = typer.Option(10, "--folds", min=2, help="Folds of the episode-grouped split (the paper's 10)."),
+    inputs: str = typer.Option("", "--inputs", help="Comma-separated input sets, e.g. paper,paper+load (default: "
+                               "every set the datasets support; paper+load needs the servo load L_Nm)."),
 ) -> None:
     """Cross-validate the stop classifiers (episode-grouped k-fold and leave-objects-out) and write a report."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from graspprim.dataset.groups import groups_view
-    from graspprim.dataset.reader import load_frames
     from graspprim.models.evaluation.report import ReportConfig, build_report, planned_steps, write_report
+    from graspprim.models.inputs import parse_inputs
+    from graspprim.models.sources import load_groups
 
     console = Console(stderr=True)
     start = time.perf_counter()
-    config = ReportConfig(models=parse_models(models), seed=seed, folds=folds)
-    groups = groups_view(load_frames(Path(dataset)))
+    sets = parse_inputs(inputs) if inputs.strip() else None
+    config = ReportConfig(models=parse_models(models), seed=seed, folds=folds, inputs=sets)
+    groups = load_groups([Path(d) for d in datasets], "paper+load" if sets and "paper+load" in sets else None)
     columns = (TextColumn("[bold]{task.description:<34}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     with Progress(*columns, console=console) as progress:
         task = progress.add_task("cross-validation", total=planned_steps(config, groups))
@@ -64,8 +72,16 @@ def report(
         paths = write_report(result, out, runtime_s=time.perf_counter() - start)
     console.print(f"wrote {paths['html']} and {paths['metrics']} ({len(paths) - 2} PNGs) "
                   f"in {time.perf_counter() - start:.0f} s")
-    table = result.metrics["models"]
-    for name in config.models:
+    for inputs_name in result.inputs:
+        table = result.metrics["by_inputs"][inputs_name]["models"]
+        ceiling = result.metrics["by_inputs"][inputs_name]["ceiling"]["at_recall"][0]
+        console.print(f"input set {inputs_name}: ceiling {ceiling['specificity']:.3f} specificity at recall "
+                      f"{ceiling['recall']:.3f}", soft_wrap=True)
+        _print_models(console, config.models, table)
+
+
+def _print_models(console, models, table) -> None:  # noqa: ANN001 - rich console, metrics dict
+    for name in models:
         for split, m in table[name].items():
             hold = m["outcome_rates"]["overall"]["hold"]
             console.print(f"  {name:<8} {split:<17} recall {m['recall']:.3f} spec {m['specificity']:.3f} "

@@ -6,7 +6,10 @@ Two splits, both by whole executions (frames of one execution never straddle tra
   the negative groups) done with :class:`~sklearn.model_selection.StratifiedGroupKFold` over episodes,
   shuffled by the seed;
 * ``leave_objects_out`` -- :class:`~sklearn.model_selection.GroupKFold` over object names (five folds of
-  objects by default), which measures generalisation to objects never seen in training.
+  objects by default), which measures generalisation to objects never seen in training;
+* ``leave_dataset_out`` -- with groups from two or more datasets (the ``dataset`` column of
+  :func:`graspprim.models.sources.load_groups`), one fold per dataset: train on the others, test on it (e.g.
+  simulation -> a real hand's recordings). :func:`splits_for` adds it when the table has several datasets.
 
 Each model is fitted once per fold on the training rows and predicts the held-out rows; the pooled
 out-of-fold decisions feed :mod:`graspprim.models.evaluation.metrics`. No threshold or hyper-parameter is chosen on a
@@ -24,11 +27,13 @@ import numpy as np
 import pandas as pd
 from sklearn.model_selection import GroupKFold, StratifiedGroupKFold
 
-__all__ = ["REQUIRED_COLUMNS", "SPLIT_NAMES", "Fold", "OutOfFold", "best_hold_threshold", "check_groups",
-           "cross_val_predict", "episode_folds", "hold_rate_threshold", "inner_scores", "object_folds",
-           "split_folds"]
+__all__ = ["DATASET_SPLIT", "REQUIRED_COLUMNS", "SPLIT_NAMES", "Fold", "OutOfFold", "best_hold_threshold",
+           "check_groups", "cross_val_predict", "dataset_folds", "episode_folds", "hold_rate_threshold",
+           "inner_scores", "n_datasets", "object_folds", "split_folds", "splits_for"]
 
 SPLIT_NAMES = ("grouped_kfold", "leave_objects_out")
+DATASET_SPLIT = "leave_dataset_out"
+"""The split of several datasets: each dataset in turn is the test fold."""
 REQUIRED_COLUMNS = {"episode_index": "integer", "group_index": "integer", "stop": "integer",
                     "outcome": "integer", "object": "string", "category": "string"}
 """Columns cross-validation needs beside the model inputs, with the kind of dtype each must have."""
@@ -134,13 +139,39 @@ def object_folds(groups: pd.DataFrame, n_splits: int = 5, seed: int = 0) -> list
     return list(cv.split(np.zeros(len(groups)), groups["stop"].to_numpy(), objects))
 
 
+def n_datasets(groups: pd.DataFrame) -> int:
+    """Number of distinct datasets of a groups table (1 without a ``dataset`` column)."""
+    return int(groups["dataset"].nunique()) if "dataset" in groups.columns else 1
+
+
+def splits_for(groups: pd.DataFrame) -> tuple[str, ...]:
+    """The report's splits for a table: :data:`SPLIT_NAMES`, plus :data:`DATASET_SPLIT` with >= 2 datasets."""
+    return SPLIT_NAMES + ((DATASET_SPLIT,) if n_datasets(groups) >= 2 else ())
+
+
+def dataset_folds(groups: pd.DataFrame) -> list[Fold]:
+    """Leave-one-dataset-out: one (train, test) pair per dataset, in order of first appearance.
+
+    Raises:
+        ModelsError: without a ``dataset`` column or with fewer than two datasets.
+    """
+    if n_datasets(groups) < 2:
+        raise _errors().ModelsError("leave-one-dataset-out needs groups from at least two datasets (the 'dataset' "
+                                    "column of models.sources.load_groups)")
+    names = groups["dataset"].astype(str).to_numpy()
+    idx = np.arange(len(groups))
+    return [(idx[names != d], idx[names == d]) for d in pd.unique(names)]
+
+
 def split_folds(groups: pd.DataFrame, split: str, n_splits: int, seed: int) -> list[Fold]:
-    """Folds of the named split (one of :data:`SPLIT_NAMES`)."""
+    """Folds of the named split (one of :data:`SPLIT_NAMES` or :data:`DATASET_SPLIT`)."""
     if split == "grouped_kfold":
         return episode_folds(groups, n_splits, seed)
     if split == "leave_objects_out":
         return object_folds(groups, min(n_splits, 5), seed)
-    raise _errors().ModelsError(f"unknown split {split!r}; valid: {list(SPLIT_NAMES)}")
+    if split == DATASET_SPLIT:
+        return dataset_folds(groups)
+    raise _errors().ModelsError(f"unknown split {split!r}; valid: {[*SPLIT_NAMES, DATASET_SPLIT]}")
 
 
 @dataclass

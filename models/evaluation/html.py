@@ -8,7 +8,6 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from graspprim.models.evaluation.cv import SPLIT_NAMES
 from graspprim.models.evaluation.metrics import METRIC_NAMES, PAPER_TABLE_III, REPORT_TARGETS, ConfusionTable
 from graspprim.models.evaluation.plots import SPLIT_TITLES
 
@@ -144,6 +143,89 @@ def _category_table(result: ReportResult, split: str, panels: list[tuple[str, An
     return f"<table class='categories {css}'>{head}{''.join(rows)}</table>"
 
 
+def _inputs_table(result: ReportResult, split: str) -> str:
+    """Every model under every input set on one split: paper-label recall / specificity and the hold-ability
+    policy's hold / drop / crush, side by side."""
+    by = result.metrics.get("by_inputs") or {}
+    sets = [s for s in result.inputs if s in by]
+    head = ("<tr><th class='name' rowspan='2'>model</th>"
+            + "".join(f"<th colspan='5'>{html.escape(s)}</th>" for s in sets) + "</tr><tr>"
+            + "<th>recall %</th><th>spec. %</th><th>hold %</th><th>drop %</th><th>crush %</th>" * len(sets) + "</tr>")
+    rows = []
+    for name in result.config.models:
+        cells = []
+        for s in sets:
+            m = by[s]["models"][name][split]
+            hp = (m.get("hold_policy") or {}).get("outcome_rates", {}).get("overall", {})
+            cells += [m["recall"], m["specificity"], hp.get("hold"), hp.get("drop"), hp.get("crush")]
+        rows.append(f"<tr><td class='name'>{html.escape(name)}</td>" + "".join(f"<td>{_pct(v)}</td>" for v in cells)
+                    + "</tr>")
+    cells = []
+    for s in sets:
+        first = by[s]["ceiling"]["at_recall"][0]
+        cells.append(f"<td colspan='2'>{_pct(first['specificity'])} spec. at {_pct(first['recall'])} recall</td>"
+                     "<td colspan='3'>&ndash;</td>")
+    rows.append(f"<tr class='reference'><td class='name'>information ceiling (memoryless, in-sample)</td>"
+                f"{''.join(cells)}</tr>")
+    o = result.metrics["oracle"]["first_hold"]["overall"]
+    rows.append("<tr class='reference'><td class='name'>oracle: stop at first hold</td>"
+                + ("<td>&ndash;</td><td>&ndash;</td>" + "".join(f"<td>{_pct(o[c])}</td>" for c in ("hold", "drop",
+                                                                                                  "crush"))) * len(sets)
+                + "</tr>")
+    return (f"<table class='inputs' id='inputs-{split}'><caption>{html.escape(SPLIT_TITLES[split])}: paper label "
+            f"(recall / specificity) and hold-ability policy (hold / drop / crush) per input set</caption>{head}"
+            f"{''.join(rows)}</table>")
+
+
+def _inputs_section(result: ReportResult) -> str:
+    by = result.metrics.get("by_inputs") or {}
+    if len(by) < 2:
+        return ""
+    lines = "".join(f"<li><b>{html.escape(s)}</b>: {html.escape(by[s]['description'])}; ceiling over "
+                    f"{by[s]['ceiling']['n_input_vectors']} distinct input vectors, ROC-AUC "
+                    f"{by[s]['ceiling']['roc_auc']:.3f}</li>" for s in result.inputs if s in by)
+    return ("<h2 id='input-sets'>Input sets side by side</h2><ul>" + lines + "</ul>"
+            + "".join(_inputs_table(result, split) for split in result.splits)
+            + "<p>The detailed sections below are those of the first input set ("
+            + html.escape(result.inputs[0]) + "); every set's numbers are in <code>metrics.json</code> under "
+            "<code>by_inputs</code>.</p>")
+
+
+def _datasets_section(result: ReportResult) -> str:
+    datasets = result.metrics.get("datasets")
+    if not datasets:
+        return ""
+    names = list(datasets)
+    head = ("<tr><th class='name'>model</th><th class='name'>split</th>" + "".join(
+        f"<th>{html.escape(d)}: recall / spec. %</th><th>{html.escape(d)}: policy hold / crush %</th>" for d in names)
+        + "</tr>")
+    rows = []
+    for name in result.config.models:
+        for split in result.splits:
+            m = result.metrics["models"][name][split]
+            per = m.get("per_dataset", {})
+            cells = []
+            for d in names:
+                e = per.get(d)
+                if e is None:
+                    cells.append("<td>&ndash;</td><td>&ndash;</td>")
+                    continue
+                hp = (e.get("hold_policy") or {}).get("outcome_rates", {}).get("overall", {})
+                cells.append(f"<td>{_pct(e['recall'])} / {_pct(e['specificity'])}</td>"
+                             f"<td>{_pct(hp.get('hold'))} / {_pct(hp.get('crush'))}</td>")
+            rows.append(f"<tr><td class='name'>{html.escape(name)}</td><td class='name'>"
+                        f"{html.escape(SPLIT_TITLES[split])}</td>{''.join(cells)}</tr>")
+    oracle = "".join(f"<td colspan='2'>{_pct(datasets[d]['oracle']['first_hold']['overall']['hold'])}</td>"
+                     for d in names)
+    rows.append(f"<tr class='reference'><td class='name'>oracle: first hold</td><td></td>{oracle}</tr>")
+    sizes = ", ".join(f"{html.escape(d)}: {v['n_episodes']} executions, {v['n_groups']} groups, {v['n_objects']} "
+                      "objects" for d, v in datasets.items())
+    return (f"<h2 id='datasets'>Per dataset ({len(names)} datasets, {result.metrics['inputs'][0]} inputs)</h2>"
+            f"<p>{sizes}. Each cell scores the pooled out-of-fold decisions of the split on that dataset's rows; "
+            "in <em>leave one dataset out</em> a dataset's rows were predicted by a model trained on the other "
+            f"datasets only (transfer).</p><table class='datasets'>{head}{''.join(rows)}</table>")
+
+
 def targets_check(metrics: dict[str, Any]) -> list[tuple[str, bool | None, str]]:
     """The issue's targets on the grouped split: (description, met or None if not evaluable, measured)."""
     models = metrics["models"]
@@ -203,8 +285,10 @@ def render_html(result: ReportResult, pngs: dict[str, Path]) -> str:
     if ceiling:
         at = "; ".join(f"at recall {_pct(r['recall'])} % at most {_pct(r['specificity'])} % specificity"
                        for r in ceiling["at_recall"])
-        parts.append(f"<p id='ceiling'>Information ceiling of the paper's inputs on this dataset: the "
-                     f"{ds['n_groups']} groups have {ceiling['n_input_vectors']} distinct {{M, T, P, A}} vectors, "
+        what = "{M, T, P, A}" if ceiling.get("inputs", "paper") == "paper" else "{M, T, P, A, L_bin}"
+        parts.append(f"<p id='ceiling'>Information ceiling of the {html.escape(ceiling.get('inputs', 'paper'))} "
+                     f"inputs on this dataset: the "
+                     f"{ds['n_groups']} groups have {ceiling['n_input_vectors']} distinct {what} vectors, "
                      f"{ceiling['n_ambiguous_vectors']} of them seen both as <code>stop = 1</code> and 0. The best "
                      f"any memoryless classifier (the tree included) can reach on these very rows, in-sample: {at} "
                      f"(ROC-AUC {ceiling['roc_auc']:.3f}). Targets above this line cannot be met by a function of "
@@ -217,7 +301,9 @@ def render_html(result: ReportResult, pngs: dict[str, Path]) -> str:
                  "decision is each model's own <code>predict</code>; the tuned rows instead use a threshold on "
                  "<code>predict_proba</code> chosen, per outer fold, from inner episode folds of that fold's "
                  "training set only, to maximise the hold rate.</p>")
-    if any(_hold_names(result, split) for split in SPLIT_NAMES):
+    parts.append(_inputs_section(result))
+    parts.append(_datasets_section(result))
+    if any(_hold_names(result, split) for split in result.splits):
         parts.append("<p id='hold-policy-note'>Hold-ability policy: the same estimators trained on "
                      "<code>outcome == 1</code> (&ldquo;would stopping at this group hold?&rdquo;, true for a run of "
                      "groups per execution) instead of the paper's <code>stop</code> label (one group per execution "
@@ -225,7 +311,7 @@ def render_html(result: ReportResult, pngs: dict[str, Path]) -> str:
                      "P(hold) &ge; &tau;; &tau; comes from the grid " + ", ".join(f"{t:g}" for t in cfg["tau_grid"])
                      + f" and is chosen per outer fold on {cfg['inner_folds']} inner episode-grouped folds of that "
                      "fold's training set only (never on test rows). The paper-label rows above are unchanged.</p>")
-    for split in SPLIT_NAMES:
+    for split in result.splits:
         parts.append(f"<h2 id='split-{split}'>{SPLIT_TITLES[split].capitalize()}</h2>")
         parts.append(_metrics_table(result, split))
         parts.append(_tuned_table(result, split))
@@ -240,7 +326,10 @@ def render_html(result: ReportResult, pngs: dict[str, Path]) -> str:
             if key in pngs:
                 parts.append(_img(pngs[key], key))
     if "tree" in pngs:
-        parts.append("<h2>Decision tree</h2>" + _img(pngs["tree"], "tree"))
+        parts.append(f"<h2>Decision tree ({html.escape(result.inputs[0])} inputs)</h2>" + _img(pngs["tree"], "tree"))
+    for key in sorted(k for k in pngs if k.startswith("tree_")):
+        parts.append(f"<h2>Decision tree ({html.escape(key[5:].replace('_', '+'))} inputs)</h2>"
+                     + _img(pngs[key], key))
     if "learning_curve" in pngs:
         parts.append("<h2>Learning curve</h2>" + _img(pngs["learning_curve"], "learning_curve"))
     parts.append(f"<p><small>Created {html.escape(str(m.get('created_at', '')))}.</small></p></body></html>")

@@ -17,7 +17,7 @@ import numpy as np  # noqa: E402
 from sklearn.metrics import precision_recall_curve, roc_curve  # noqa: E402
 from sklearn.tree import plot_tree  # noqa: E402
 
-from graspprim.models.evaluation.cv import SPLIT_NAMES  # noqa: E402
+from graspprim.models.evaluation.cv import DATASET_SPLIT  # noqa: E402
 from graspprim.models.evaluation.metrics import PAPER_TABLE_III, ConfusionTable  # noqa: E402
 
 if TYPE_CHECKING:
@@ -25,7 +25,8 @@ if TYPE_CHECKING:
 
 __all__ = ["SPLIT_TITLES", "write_plots"]
 
-SPLIT_TITLES = {"grouped_kfold": "episode-grouped k-fold", "leave_objects_out": "leave objects out"}
+SPLIT_TITLES = {"grouped_kfold": "episode-grouped k-fold", "leave_objects_out": "leave objects out",
+                DATASET_SPLIT: "leave one dataset out"}
 _OUTCOME_COLOURS = {"hold": "#4c9f50", "drop": "#d9a03f", "crush": "#c94c4c"}
 
 
@@ -120,14 +121,18 @@ def outcome_figure(result: ReportResult, split: str, path: Path, hold_policy: bo
     return _save(fig, path)
 
 
-def tree_figure(result: ReportResult, path: Path, max_depth: int = 4) -> Path:
-    """The decision tree fitted on all groups, drawn with feature names (top ``max_depth`` levels)."""
-    tree = result.tree
+def tree_figure(result: ReportResult, path: Path, max_depth: int = 4, inputs: str | None = None) -> Path:
+    """The decision tree fitted on all groups, drawn with feature names (top ``max_depth`` levels); ``inputs``
+    picks the input set's tree (default: the first set's)."""
+    run = result.by_inputs.get(inputs) if inputs is not None else None
+    tree = run.tree if run is not None else result.tree
+    names = run.feature_names if run is not None else result.feature_names
+    inputs = run.inputs if run is not None else (result.inputs[0] if result.inputs else "paper")
     fig, ax = plt.subplots(figsize=(26, 9))
-    plot_tree(tree, max_depth=max_depth, feature_names=result.feature_names or None,
+    plot_tree(tree, max_depth=max_depth, feature_names=names or None,
               class_names=["continue", "stop"], filled=True, impurity=False, proportion=False, fontsize=7, ax=ax)
     depth = tree.get_depth() if hasattr(tree, "get_depth") else "?"
-    ax.set_title(f"Decision tree on all groups (depth {depth}, {tree.get_n_leaves()} leaves; "
+    ax.set_title(f"Decision tree on all groups, input set {inputs} (depth {depth}, {tree.get_n_leaves()} leaves; "
                  f"first {max_depth} levels drawn)", fontsize=11)
     return _save(fig, path)
 
@@ -152,10 +157,11 @@ def learning_figure(result: ReportResult, path: Path) -> Path:
 def write_plots(result: ReportResult, out: Path) -> dict[str, Path]:
     """Write every figure into ``out``; returns paths keyed ``confusion_<split>``, ``curves_<split>``,
     ``outcomes_<split>``, ``hold_outcomes_<split>`` (with the hold-ability policy), ``tree`` (when a tree was
-    fitted) and ``learning_curve`` (when computed)."""
+    fitted; ``tree_paper_load`` for the ``paper+load`` set's) and ``learning_curve`` (when computed). The
+    per-split figures show the first input set."""
     out = Path(out)
     paths: dict[str, Path] = {}
-    for split in SPLIT_NAMES:
+    for split in result.splits:
         paths[f"confusion_{split}"] = confusion_figure(result, split, out / f"confusion_{split}.png")
         paths[f"curves_{split}"] = curves_figure(result, split, out / f"curves_{split}.png")
         paths[f"outcomes_{split}"] = outcome_figure(result, split, out / f"outcomes_{split}.png")
@@ -164,6 +170,10 @@ def write_plots(result: ReportResult, out: Path) -> dict[str, Path]:
                                                              hold_policy=True)
     if result.tree is not None:
         paths["tree"] = tree_figure(result, out / "tree.png")
+    for inputs, run in result.by_inputs.items():
+        if inputs != (result.inputs[0] if result.inputs else None) and run.tree is not None:
+            key = "tree_" + inputs.replace("+", "_")
+            paths[key] = tree_figure(result, out / f"{key}.png", inputs=inputs)
     if len(result.learning):
         paths["learning_curve"] = learning_figure(result, out / "learning_curve.png")
     return paths
