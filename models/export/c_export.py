@@ -45,8 +45,8 @@ Build and self-test (one row per leaf, checked against the Python model's decisi
 
     cc {' '.join(CFLAGS)} -o graspprim_stop_test graspprim_stop_test.c graspprim_stop.c && ./graspprim_stop_test
 
-Only `graspprim_stop.h` and `graspprim_stop.c` go into the controller's build (no libc call, no allocation, no
-floating-point state; a decision is a walk of at most {summary['depth']} comparisons).
+Only `graspprim_stop.h` and `graspprim_stop.c` go into the controller's build (no library call, no
+allocation, no state; a decision is a walk of at most {summary['depth']} comparisons).
 
 * Group entry point: {entry}. Returns 1 (stop closing now) or 0; `GRASPPRIM_BAD_INPUT` (-1) for a mode outside
   1..3 or a NaN angle.

@@ -79,6 +79,9 @@ def _header(model: ExportableModel, sig: GroupSignature | None, comment: str) ->
            "double graspprim_p_hold_features(const float features[GRASPPRIM_N_FEATURES]);", "",
            "/* floor(angle_deg / 5) clipped to 0..35, the paper's motor-angle bin. */",
            "int graspprim_angle_bin(float angle_deg);"]
+    if sig is not None and sig.load_edges is not None:
+        out += [f"/* Servo-load bin 0..{len(sig.load_edges)} of load_nm (N*m), as training bins it. */",
+                "int graspprim_load_bin(float load_nm);"]
     if sig is not None:
         out += ["", "#define GRASPPRIM_HAS_GROUP_ENTRY 1",
                 "/* One group as the hand measures it: mode 1 fingertip / 2 palm / 3 wrapping, tactile and pressure",
@@ -127,6 +130,16 @@ def _source(model: ExportableModel, tables: TreeTables, sig: GroupSignature | No
            "int graspprim_angle_bin(float angle_deg)", "{",
            "    double a = angle_deg > 0.0f ? (double)angle_deg : 0.0;",
            "    if (!(a < 180.0)) return 35;", "    return (int)(a / 5.0);", "}"]
+    if sig is not None and sig.load_edges is not None:  # binary search over training's own bin edges
+        edges = ",\n    ".join(", ".join(_f32(e) for e in sig.load_edges[i:i + 6])
+                               for i in range(0, len(sig.load_edges), 6))
+        n = len(sig.load_edges)
+        out += ["", "/* GRASPPRIM_LOAD_EDGES[k]: the smallest float load (N*m) of bin k + 1 (training's rule). */",
+                f"static const float GRASPPRIM_LOAD_EDGES[{n}] = {{\n    {edges}}};", "",
+                "int graspprim_load_bin(float load_nm)", "{", f"    int lo = 0, hi = {n};",
+                "    while (lo < hi) {", "        int mid = (lo + hi) / 2;",
+                "        if (load_nm >= GRASPPRIM_LOAD_EDGES[mid]) lo = mid + 1; else hi = mid;", "    }",
+                "    return lo;", "}"]
     if sig is not None:
         fill = "\n".join(f"    x[{i}] = {sig.c_expression(n)};" for i, n in enumerate(model.input_names))
         for fn, table, bad in (("graspprim_stop", "GRASPPRIM_LEAF_STOP", "GRASPPRIM_BAD_INPUT"),

@@ -13,16 +13,22 @@ input name              computed from the typed arguments
 ``A_deg``               ``angle_deg`` itself
 ======================  ==========================================================================
 
-Every other name (e.g. the motor load ``L_Nm`` and its bin ``L_bin`` of an input set with load) becomes one
-more ``float`` argument after ``angle_deg``, named after the column, in card order: the caller passes the value
-exactly as the design matrix holds it. Inputs that come from earlier groups (``lag{j}_*``) have no typed form;
-such a model is exported through the generic ``float features[N]`` entry point only.
+The servo load of the ``paper+load`` input set (:mod:`graspprim.models.inputs`) is one more argument
+``float L_Nm`` (N·m): ``L_Nm`` is passed through, and the tree's ``L_bin`` is computed from it in C by a binary
+search over the float32 loads at which training's binning moves to the next bin (found by bisecting that very
+function over the float32 numbers), so the C bin equals training's for every float32 reading, whatever
+arithmetic training's rule uses. Every
+other name becomes one more ``float`` argument after ``angle_deg``, named after the column, in card order: the
+caller passes the value exactly as the design matrix holds it. Inputs that come from earlier groups
+(``lag{j}_*``) have no typed form; such a model is exported through the generic ``float features[N]`` entry
+point only.
 """
 
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -34,6 +40,7 @@ __all__ = ["TYPED_ARGUMENTS", "GroupSignature", "angle_bins", "design_inputs", "
            "typed_table"]
 
 TYPED_ARGUMENTS = ("mode", "tactile", "pressure", "angle_deg")
+LOAD_ARGUMENT = "L_Nm"  # the servo load reading, N·m (graspprim.models.inputs.LOAD_COLUMN)
 _BIT = re.compile(r"^([TP])([0-7])$")
 _MODE = re.compile(r"^M_([123])$")
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -46,10 +53,13 @@ class GroupSignature:
     Attributes:
         names: The model's input names, in order.
         extras: The names passed as extra ``float`` arguments after ``angle_deg`` (card order).
+        load_edges: float32 loads (N·m) at which bins 1, 2, ... begin, when ``L_bin`` is computed from the
+            ``L_Nm`` argument (:func:`float32_edges` of training's binning, which puts loads <= 0 in bin 0).
     """
 
     names: tuple[str, ...]
     extras: tuple[str, ...]
+    load_edges: tuple[float, ...] | None = None
 
     def c_expression(self, name: str) -> str:
         """C99 expression (``float``) of input ``name`` from the typed arguments."""
@@ -62,6 +72,8 @@ class GroupSignature:
             return "(float)graspprim_angle_bin(angle_deg)"
         if name == "A_deg":
             return "angle_deg"
+        if name == "L_bin" and self.load_edges is not None:
+            return f"(float)graspprim_load_bin({LOAD_ARGUMENT})"
         return name
 
     def c_parameters(self) -> str:
@@ -74,6 +86,53 @@ def _derived(name: str) -> bool:
     return bool(_MODE.match(name) or _BIT.match(name) or name in ("A_bin", "A_deg"))
 
 
+def _load_binning() -> Any:
+    """The tree's load binning (``graspprim.models.inputs.load_bins``: float64 N·m -> int bins), or ``None``
+    where that module is absent."""
+    try:
+        from graspprim.models.inputs import load_bins
+    except ImportError:
+        return None
+    return load_bins
+
+
+def _ordered(x: Any) -> np.ndarray:
+    """float32 -> int64 keys in the order of the floats (so a bisection can walk every float32)."""
+    bits = np.atleast_1d(np.asarray(x, np.float32)).view(np.int32).astype(np.int64)
+    return np.where(bits < 0, -(bits & 0x7FFFFFFF), bits)
+
+
+def _unordered(key: np.ndarray) -> np.ndarray:
+    key = np.asarray(key, np.int64)
+    return np.where(key < 0, (-key) | 0x80000000, key).astype(np.uint32).view(np.float32)
+
+
+def float32_edges(binning: Any, lo: float = -1e6, hi: float = 1e6) -> np.ndarray:
+    """Bin edges of a non-decreasing binning over float32 inputs, found by bisecting the binning itself.
+
+    Args:
+        binning: float64 array -> int bins (fed float32 values widened to float64, as training feeds them).
+        lo, hi: Range searched; inputs outside it fall in the bins of ``lo`` / ``hi``.
+
+    Returns:
+        float32 (m,) increasing: ``e_k`` is the smallest float32 with ``binning(e_k) >= binning(lo) + k + 1``,
+        so ``binning(x) = binning(lo) + #{k : x >= e_k}`` for every float32 x in [lo, hi], whatever arithmetic
+        the binning uses.
+    """
+    def f(x: np.ndarray) -> np.ndarray:
+        return np.asarray(binning(np.asarray(x, np.float32).astype(np.float64)), np.int64)
+
+    first, last = (int(v) for v in f(np.asarray([lo, hi], np.float32)))
+    targets = np.arange(first + 1, last + 1)
+    low = np.full(len(targets), _ordered(lo)[0], np.int64)  # f(low) < target
+    high = np.full(len(targets), _ordered(hi)[0], np.int64)  # f(high) >= target
+    while (high - low > 1).any():
+        mid = (low + high) // 2
+        above = f(_unordered(mid)) >= targets
+        high, low = np.where(above, mid, high), np.where(above, low, mid)
+    return _unordered(high)
+
+
 def group_signature(names: tuple[str, ...]) -> GroupSignature | None:
     """The typed entry point of ``names``, or ``None`` when some input comes from an earlier group (``lag*``).
 
@@ -82,12 +141,14 @@ def group_signature(names: tuple[str, ...]) -> GroupSignature | None:
     """
     if any(n.startswith("lag") for n in names):
         return None
-    extras = tuple(n for n in names if not _derived(n))
+    binning = _load_binning() if "L_bin" in names else None
+    edges = None if binning is None else tuple(float(e) for e in float32_edges(binning))
+    extras = tuple(dict.fromkeys(LOAD_ARGUMENT if (n == "L_bin" and edges) else n for n in names if not _derived(n)))
     for e in extras:
         if not _IDENT.match(e) or e in TYPED_ARGUMENTS or e.startswith("graspprim_"):
             raise ExportError(f"input {e!r} cannot be a C argument name (expected an identifier other than "
                               f"{list(TYPED_ARGUMENTS)})")
-    return GroupSignature(names=tuple(names), extras=extras)
+    return GroupSignature(names=tuple(names), extras=extras, load_edges=edges)
 
 
 def angle_bins(angle_deg: np.ndarray) -> np.ndarray:
@@ -159,6 +220,8 @@ def typed_inputs(table: np.ndarray, signature: GroupSignature) -> np.ndarray:
             cols.append(angle_bins(angle))
         elif name == "A_deg":
             cols.append(angle)
+        elif name == "L_bin" and signature.load_edges is not None:
+            cols.append(_load_binning()(extra_of[LOAD_ARGUMENT].astype(np.float32).astype(np.float64)))
         else:
             cols.append(extra_of[name])
     return np.stack(cols, axis=1).astype(np.float32)

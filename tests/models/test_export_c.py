@@ -167,3 +167,38 @@ def test_cli_exports_and_checks(trained, tmp_path) -> None:
         p.name for p in (tmp_path / "c").iterdir()}
     bad = CliRunner().invoke(app, [str(trained["dt"]), "--format", "tflite", "--out", str(tmp_path / "x")])
     assert bad.exit_code != 0 and "tflite" in str(bad.exception)
+
+
+def test_load_bin_is_computed_as_in_training(tmp_path) -> None:
+    """With the tree's servo-load bin, the group entry point takes the raw load in N·m and bins it in C exactly
+    as training does, on every bin edge (each edge and the float32 just below it) and beyond the range."""
+    inputs_mod = pytest.importorskip("graspprim.models.inputs")
+    from graspprim.models.export.signature import float32_edges
+
+    edges = float32_edges(inputs_mod.load_bins)
+    assert len(edges) == inputs_mod.N_LOAD_BINS - 1 and np.all(np.diff(edges) > 0)
+    below = np.nextafter(edges, np.float32(-np.inf))
+    assert np.array_equal(inputs_mod.load_bins(edges.astype(np.float64)), np.arange(1, len(edges) + 1))
+    assert np.array_equal(inputs_mod.load_bins(below.astype(np.float64)), np.arange(0, len(edges)))
+    X20, _, _ = design_matrix(synthetic_groups(20, 60, seed=4), 0)
+    load = np.random.default_rng(2).uniform(0.0, 2.6, len(X20)).astype(np.float32)
+    l_bin = inputs_mod.load_bins(load.astype(np.float64)).astype(np.float32)
+    y = (l_bin % 2 == 1).astype(np.int64)  # every bin edge matters to this tree
+    est = Pipeline([("current", CurrentGroup(n_features=21)),
+                    ("clf", DecisionTreeClassifier(random_state=0))]).fit(np.concatenate([X20, l_bin[:, None]], 1), y)
+    names = [*GROUP_FEATURES, "L_bin"]
+    card = build_card(task="stop", model="dt", estimator=est, features=names, history=0, dataset=None,
+                      n_rows=len(y), n_positives=int(y.sum()), fit_seconds=0.0, seed=0, cv=None,
+                      extra={"model_inputs": names})
+    folder = save_artifact(est, card, tmp_path / "dt_lbin")
+    summary = export_c(folder, tmp_path / "c")
+    assert summary["group_entry"].endswith("float angle_deg, float L_Nm)")
+    grid = np.concatenate([edges, below, np.float32([-0.3, 0.0, 7.0])]).astype(np.float32)
+    n = len(grid)
+    table = np.stack([np.full(n, 2), np.zeros(n), np.zeros(n), np.full(n, 90.0), grid], axis=1)
+    model = load_exportable(folder, {"dt": (DecisionTreeClassifier,)}, "C")
+    inputs = typed_inputs(table, group_signature(model.input_names))
+    assert np.array_equal(inputs[:, 20], inputs_mod.load_bins(grid.astype(np.float64)))
+    want, _ = model.decide(model.design_rows(inputs))
+    got, _ = run_rows(compile_harness(tmp_path / "c")[0], table, groups=True)
+    assert np.array_equal(got, want.astype(int)) and 0 < want.sum() < n
