@@ -81,7 +81,8 @@ def _motor_fields() -> dict[str, Any]:
 def run_planner_trial(spec: ObjectSpec, planner: str, draw: Randomization, seed: int, object_index: int,
                       trial: int = 0, split: str = "seen", hand: HandConfig | None = None,
                       hold: HoldTrial = EXECUTION_TRIAL, config: FingertipGripperConfig | None = None,
-                      force_scale: float = 1.0) -> PlannerTrialResult:
+                      force_scale: float = 1.0,
+                      on_frame: Callable[[FingertipGraspEnv, str], None] | None = None) -> PlannerTrialResult:
     """See, plan, approach, close to the planned forces (times ``force_scale``), lift, hold and score one trial.
 
     Args:
@@ -94,6 +95,8 @@ def run_planner_trial(spec: ObjectSpec, planner: str, draw: Randomization, seed:
         hold: the lift-and-hold.
         config: the fingertip gripper.
         force_scale: multiplies every planned force (1: as planned).
+        on_frame: called with the environment at ``"stop"`` (closed, before the lift) and ``"hold"`` (after the
+            lift-and-hold), as the soft hand's trials call their frame hook (e.g. to render pictures).
     """
     config = config or FingertipGripperConfig()
     t0 = time.perf_counter()
@@ -116,7 +119,11 @@ def run_planner_trial(spec: ObjectSpec, planner: str, draw: Randomization, seed:
     env = FingertipGraspEnv(spec, plan, scene_options(draw), config, hand)
     env.approach()
     closing_s = env.close()
+    if on_frame is not None:
+        on_frame(env, "stop")
     result = try_hold(env, hold)
+    if on_frame is not None:
+        on_frame(env, "hold")
     return PlannerTrialResult(
         **base, primitive=f"fingertips-{len(plan.forces_n)}", outcome=classify_outcome(result, hold),
         frames_to_stop=round(closing_s / env.frame_dt), time_to_grasp_s=closing_s, slip_m=float(result.slip_m),

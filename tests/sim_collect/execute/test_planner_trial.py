@@ -40,7 +40,11 @@ def test_planned_force_holds_and_a_tenth_slips(spec, planner, fingers):
 
 def test_each_planner_presses_with_its_own_force():
     draw = trial_draw(0, 0, 0)
-    ga = run_planner_trial(CYLINDER, "stability-ga", draw, 0, 0, 0)
+    moments = []
+    ga = run_planner_trial(CYLINDER, "stability-ga", draw, 0, 0, 0,
+                           on_frame=lambda env, moment: moments.append((moment, env.probe.object_position()[2])))
+    assert [m for m, _ in moments] == ["stop", "hold"]  # the soft hand's frame hook, e.g. for pictures
+    assert moments[1][1] - moments[0][1] == pytest.approx(0.10, abs=0.005)  # lifted 10 cm with the hand
     # paper 002 eq. 10: Shore 50 at 120 kPa -> 0.9698 N per fingertip; 4 x 0.5 x 0.97 = 1.9 N > the 0.98 N weight
     assert ga.planned_force_n == pytest.approx(0.9698, abs=1e-3)
     assert ga.max_squeeze_n == pytest.approx(ga.planned_force_n, rel=0.25)  # the servos press as planned
