@@ -11,6 +11,7 @@
 Prints a table and writes ``bench/results/catalog_import.json``.
 
     python bench/catalog_import.py [--objects 100] [--grasps 0] [--out bench/results]
+    python bench/catalog_import.py --picture docs/household_grasps.png
 """
 
 from __future__ import annotations
@@ -189,13 +190,41 @@ def _mug_grasps(path: Path, methods: list[str], trials: int, rows: dict) -> dict
     return rows
 
 
+def render_picture(path: Path, names: tuple[str, ...] = ("soda_can", "milk_carton", "lemon")) -> list[dict]:
+    """The oracle's trial 0 (seed 0, the executor's draws, the rule's primitive) of household objects at the end
+    of the lift-and-hold, side by side in one PNG (the README's picture)."""
+    from graspprim.sim_collect.collect.rule import rule_primitive
+    from graspprim.sim_collect.execute.executor import run_trial, trial_draw
+    from graspprim.sim_collect.execute.grasp_frames import _Shots
+    from graspprim.sim_collect.execute.policies import OraclePolicy
+    from graspprim.sim_collect.world.catalog import load_catalog
+    from graspprim.sim_collect.world.render import save_montage
+
+    specs = load_catalog(HOUSEHOLD)
+    images, titles, rows = [], [], []
+    for name in names:
+        k = next(i for i, spec in enumerate(specs) if spec.name == name)
+        shots = _Shots((400, 300))
+        result = run_trial(specs[k], OraclePolicy(), trial_draw(0, k, 0), primitive=rule_primitive(specs[k]),
+                           on_frame=shots)
+        images.append(shots.images[-1])
+        titles.append(f"{name}: {result.primitive}, stop {result.stop_angle_deg:.0f} deg, {result.outcome}")
+        rows.append({"object": name, "primitive": result.primitive, "outcome": result.outcome})
+    save_montage(images, titles, path)
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--objects", type=int, default=100)
     parser.add_argument("--grasps", type=int, default=0, help="oracle trials of the mug per collision model")
     parser.add_argument("--methods", default="hull,vhacd,coacd")
     parser.add_argument("--out", type=Path, default=REPO / "bench" / "results")
+    parser.add_argument("--picture", type=Path, help="only render the oracle grasping household meshes to this PNG")
     args = parser.parse_args()
+    if args.picture:
+        print(render_picture(args.picture))
+        return
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     methods = args.methods.split(",")
     result = {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
