@@ -88,7 +88,7 @@ def test_paper_load_needs_the_column() -> None:
         memoryless_ceiling(groups, inputs="paper+load")
 
 
-def test_several_datasets_per_dataset_pooled_and_leave_one_out(tmp_path) -> None:
+def test_several_datasets_per_dataset_pooled_and_leave_one_out(tmp_path, monkeypatch) -> None:
     sim, real = synthetic_groups(30, load=True), synthetic_groups(18, seed=77, load=True)
     groups = stack_groups([sim, real], ["sim", "real"])
     assert splits_for(groups) == ("grouped_kfold", "leave_objects_out", DATASET_SPLIT)
@@ -109,6 +109,7 @@ def test_several_datasets_per_dataset_pooled_and_leave_one_out(tmp_path) -> None
     pooled_tp = entry["confusion"]["tp"]
     assert per["sim"]["confusion"]["tp"] + per["real"]["confusion"]["tp"] == pooled_tp  # pooled = sum of parts
     assert "hold_policy" in per["sim"]
+    monkeypatch.setattr("graspprim.models.evaluation.plots.write_plots", lambda result, out: {})  # the page only
     paths = write_report(result, tmp_path)
     page = paths["html"].read_text()
     assert "id='datasets'" in page and "leave one dataset out" in page
