@@ -87,6 +87,8 @@ class ConsolidationReport:
         pending: Staged episodes left out because an earlier index is not staged yet.
         data_files: Data files this call wrote (closed ones it filled, then the open one), relative to the root.
         episodes_files: ``meta/episodes`` files this call wrote, relative to the root.
+        deferred: Staged episodes ready to append that this call left staged because they were fewer than
+            ``min_growth`` of the open file (see :meth:`DatasetWriter.consolidate`).
     """
 
     episodes: int
@@ -95,6 +97,7 @@ class ConsolidationReport:
     pending: tuple[int, ...]
     data_files: tuple[str, ...]
     episodes_files: tuple[str, ...] = ()
+    deferred: int = 0
 
 
 class DatasetWriter:
@@ -174,11 +177,19 @@ class DatasetWriter:
                                f"0..{self._committed_episodes() - 1}); the dataset is append-only")
         write_staged(self.root, index, record.task, meta, columns, self.fps)
 
-    def consolidate(self) -> ConsolidationReport:
+    def consolidate(self, min_growth: float = 0.0) -> ConsolidationReport:
         """Append the newly staged episodes ``k..k'-1`` to the v3.0 files; data first, ``meta/info.json`` last.
 
+        Args:
+            min_growth: Append only if the new episodes' staging files add up to at least this fraction of the
+                open data file's size on disk (0: always). Every append rewrites the open file, so a fixed
+                cadence costs O(open file) per call; with ``min_growth = 0.25`` the bytes rewritten stay within
+                5x the bytes appended and the cost per episode stays flat as the file fills. The result does
+                not depend on it: episodes left staged are appended, with the same bytes, by a later call.
+
         Returns:
-            What was written; ``pending`` lists staged episodes held back by a gap.
+            What was written; ``pending`` lists staged episodes held back by a gap, ``deferred`` how many were
+            left staged by ``min_growth``.
 
         Raises:
             DatasetFormatError: if a staged episode in the prefix cannot be read (the message names its file).
@@ -191,6 +202,13 @@ class DatasetWriter:
         while k in staged:
             k += 1
         pending = tuple(ep for ep in staged if ep >= k)
+        if min_growth > 0 and k > state.episodes and state.data.rows:
+            open_bytes = data_file(self.root, state.data.chunk, state.data.file).stat().st_size
+            new_bytes = sum(staged[ep].stat().st_size for ep in range(state.episodes, k))
+            if new_bytes < min_growth * open_bytes:
+                self._state = state
+                return ConsolidationReport(state.episodes, state.frames, len(state.tasks), pending, (), (),
+                                           k - state.episodes)
         data_written: list[Path] = []
         episodes_written: list[Path] = []
         if k > state.episodes:

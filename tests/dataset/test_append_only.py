@@ -259,3 +259,17 @@ def test_lerobot_loads_a_dataset_of_several_data_and_episodes_files_bit_exact(tm
             assert got[f"item{i}/{name}"].reshape(-1).tobytes() == want[i].tobytes(), (name, i)
     episode_of = np.searchsorted(bounds, summary["probe"], side="right") - 1
     assert summary["tasks"] == [synthetic_episode(int(e), n_frames=LENGTHS[e]).task for e in episode_of]
+
+
+def test_min_growth_defers_small_appends_without_changing_a_byte(tmp_path, straight_bytes):
+    """consolidate(min_growth) leaves small batches staged (durable, resumable) and appends them later, same bytes."""
+    writer = DatasetWriter(tmp_path, fps=FPS, **SMALL)
+    deferred = []
+    for i, n in enumerate(LENGTHS):
+        writer.add_episode(synthetic_episode(i, n_frames=n))
+        deferred.append(writer.consolidate(min_growth=0.5).deferred)
+    assert any(deferred) and not all(deferred)  # some calls appended, some left their episodes staged
+    assert writer.completed_episodes() == set(range(len(LENGTHS)))
+    assert DatasetWriter(tmp_path, fps=FPS, **SMALL).completed_episodes() == set(range(len(LENGTHS)))
+    writer.consolidate()
+    assert _consolidated_bytes(tmp_path) == straight_bytes
