@@ -201,3 +201,21 @@ def test_the_schema_version_key_is_read(dataset):
     _edit(dataset, lambda i: i.update({SCHEMA_VERSION_KEY: 2}))
     assert read_dataset(dataset).plan.schema_version == 2
     assert read_dataset(dataset).notes[0].startswith("graspprim schema 2: ")
+
+
+def test_the_writer_takes_a_load_in_every_frame_or_in_none():
+    """NaN throughout is a hand without a load sensor; NaN in some frames only is a broken record."""
+    from graspprim.dataset import EpisodeRecordError
+    from graspprim.dataset.synthetic import synthetic_episode
+    from graspprim.dataset.validation import check_episode_record
+
+    record = synthetic_episode(0, n_frames=20)
+    record.frames["observation.motor_load"] = np.full((20, 1), np.nan, np.float32)
+    cols, _ = check_episode_record(record, fps=100)
+    assert np.isnan(cols["observation.motor_load"]).all()
+    record.frames["observation.motor_load"][5:] = 0.3
+    with pytest.raises(EpisodeRecordError, match="NaN in some frames only"):
+        check_episode_record(record, fps=100)
+    record.frames["observation.motor_load"][:5] = np.inf
+    with pytest.raises(EpisodeRecordError, match="holds NaN or inf"):
+        check_episode_record(record, fps=100)
