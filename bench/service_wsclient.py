@@ -153,13 +153,13 @@ def run_streams(port: int, path: str, texts: list[str], *, n_streams: int = 1, s
             ws.send_frame(fr[i % len(texts)])
             ws.recv()
     by_fd = {ws.fileno(): k for k, ws in enumerate(socks)}
+    gc.collect()  # before the schedule is fixed: a full collection of a large heap can take a second
     slot = _start(start_at) + offsets[:, None] + np.arange(n)[None, :] * period
     sent = np.full((n_streams, n), np.nan)
     recv = np.full((n_streams, n), np.nan)
     nxt, got, errors, m = [0] * n_streams, [0] * n_streams, 0, len(texts)
     slots = slot.tolist()
     clock, sel = time.perf_counter, select.select
-    gc.collect()
     gc.disable()  # the timed loop makes no reference cycles; a collection would be a client-side stall
     try:
         end = slot[:, -1].max() + 1.0
