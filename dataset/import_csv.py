@@ -166,6 +166,10 @@ def import_csv(path: Path, out: Path, config: CsvImportConfig | None = None) -> 
                            notes=tuple(_notes(episodes, present)))
 
 
+def _first(values: list[int], value: int) -> int | None:
+    return values.index(value) if value in values else None
+
+
 def _notes(episodes: list[ParsedEpisode], present: dict[str, bool]) -> list[str]:
     notes = []
     if not present["outcome"]:
@@ -175,8 +179,14 @@ def _notes(episodes: list[ParsedEpisode], present: dict[str, bool]) -> list[str]
         notes.append("no stop column: stop = the first hold row of each execution")
     if not present["l"]:
         notes.append("no L column: the dataset lacks the motor load")
+    if present["stop"] and present["outcome"]:
+        disagree = [ep.key for ep in episodes if _first(ep.stop, 1) != _first(ep.outcome, OUTCOME_HOLD)]
+        if disagree:
+            notes.append(f"{len(disagree)} execution(s) whose stop = 1 row is not their first hold row (e.g. "
+                         f"{disagree[0]!r}): the groups, and so training, take stop from the first hold")
     if not present["episode"]:
-        notes.append(f"no episode column: {len(episodes)} executions cut after each stop = 1 row")
+        notes.append(f"no episode column: {len(episodes)} executions cut after stop = 1 rows, M changes and "
+                     "reopenings")
     if not present["object"]:
         notes.append("no object column: every execution is one object (leave-objects-out needs two or more)")
     return notes

@@ -49,6 +49,7 @@ def _write_csv(path: Path, groups: pd.DataFrame, *, episode=True, outcome=True, 
 def test_import_keeps_every_group_and_label(groups, tmp_path):
     result = import_csv(_write_csv(tmp_path / "hand.csv", groups), tmp_path / "ds")
     assert (result.episodes, result.rows) == (N_EPISODES, len(groups))
+    assert not any("not their first hold" in n for n in result.notes)  # groups_view's stop is the first hold
     frames = load_frames(tmp_path / "ds")
     np.testing.assert_array_equal(frames[STATE_NAMES[:-1]].to_numpy(), groups[STATE_NAMES[:-1]].to_numpy())
     np.testing.assert_array_equal(frames["A_deg"].to_numpy(), groups["A_deg"].to_numpy())
@@ -112,6 +113,16 @@ def test_bad_rows_are_reported_by_line_and_nothing_is_written(tmp_path):
     assert "second stop = 1 in execution 'a' (the first on line 7)" in lines[8]
     assert "M changes from 2 to 3" in lines[9] and "comes back" in lines[11] and "3 fields" in lines[12]
     assert list(tmp_path.iterdir()) == [path]  # no dataset, no temporary folder
+
+
+def test_a_stop_label_other_than_the_first_hold_is_noted(tmp_path):
+    path = tmp_path / "late.csv"
+    path.write_text("episode,M,T,P,A,stop,outcome\n"
+                    "a,1,00000000,00000000,10,0,0\na,1,10000000,00000000,20,0,1\na,1,11000000,00000000,30,1,1\n")
+    result = import_csv(path, tmp_path / "ds")
+    assert any("1 execution(s) whose stop = 1 row is not their first hold row (e.g. 'a')" in n for n in result.notes)
+    assert list(load_frames(tmp_path / "ds")["stop"]) == [0, 0, 1]  # stored as labelled
+    assert list(groups_view(load_frames(tmp_path / "ds"))["stop"]) == [0, 1, 0]
 
 
 def test_a_failure_while_writing_leaves_nothing(groups, tmp_path, monkeypatch):
