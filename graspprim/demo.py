@@ -44,7 +44,11 @@ DEMO_MODELS: dict[str, tuple[str, ...]] = {
     "dt_hold": ("--model", "dt", "--target", "hold"),
     "hgb_hold": ("--model", "hgb", "--target", "hold"),
     "temporal_hold": ("--model", "temporal", "--target", "hold"),
+    "dt_hold_load": ("--model", "dt", "--target", "hold", "--inputs", "paper+load"),
+    "hgb_hold_load": ("--model", "hgb", "--target", "hold", "--inputs", "paper+load"),
 }
+#: Where a fresh-clone demo was measured: its bare mj_step rate (steps/s) and its wall time (s).
+REFERENCE_STEP_RATE, REFERENCE_DEMO_S = 31_634.0, 15 * 60.0
 
 
 @dataclass(frozen=True)
@@ -169,7 +173,8 @@ def _serve_and_execute(cfg: DemoConfig, models: Path, dataset: Path, execution: 
     try:
         _wait_healthy(url, server)
         policies = [arg for m in cfg.models for arg in ("--policy", f"service:{m}")]
-        policies += ["--policy", "fixed-angle", "--policy", "first-contact", "--policy", "oracle"]
+        policies += ["--policy", "force-limit", "--policy", "fixed-angle", "--policy", "first-contact",
+                     "--policy", "oracle"]
         _run("execute", _graspprim(
             "execute", "--service", url, *policies, "--dataset", str(dataset), "--unseen-objects", "unseen",
             "--trials", str(cfg.trials), "--seed", str(cfg.seed), "--workers", str(cfg.workers),
@@ -198,6 +203,13 @@ def demo(
     from rich.console import Console
     from rich.table import Table
 
+    from graspprim.sim_collect.world.step_rate import bare_step_rate
+
+    rate = bare_step_rate()
+    expected_min = REFERENCE_DEMO_S * REFERENCE_STEP_RATE / rate / 60.0
+    print(f"this machine steps MuJoCo bare at {rate:,.0f} steps/s; the README's numbers were measured at "
+          f"{REFERENCE_STEP_RATE:,.0f} steps/s, so expect about {expected_min:.0f} min from a fresh clone "
+          "(less when steps are already done)", flush=True)
     t0 = time.perf_counter()
     result = run_demo(DemoConfig(out=out, episodes=episodes, workers=workers, trials=trials, seed=seed,
                                  fresh=fresh))

@@ -126,3 +126,25 @@ def test_execute_runs_with_its_defaults_and_no_flags(tmp_path):
     assert result.exit_code == 0, result.output
     summary = json.loads((out / "summary.json").read_text())
     assert list(summary["policies"]) == ["oracle", "first-contact", "never"]
+
+
+def test_the_reflex_closes_when_a_switch_lets_go_or_the_load_falls():
+    """``+reflex`` keeps the inner stop and adds a few degrees when the carried object starts to go."""
+    reflex = make_policy("first-contact+reflex")
+    assert reflex.name == "first-contact+reflex"
+    reflex.reset(None)
+    on = np.array([1, 1, 0, 0, 1, 1, 0, 0], dtype=np.uint8)
+    z = np.zeros(8, dtype=np.uint8)
+
+    def obs(T, L):
+        return Observation(M=3, T=T, P=z, A_deg=90.0, A_bin=18, L_nm=L, time_s=0.0)
+
+    assert reflex.tighten(obs(on, 0.80)) == 0.0  # the grip at the stop
+    assert reflex.tighten(obs(on, 0.82)) == 0.0  # the weight loads the fingers: fine
+    assert reflex.tighten(obs(on, 0.76)) == reflex.step_deg  # the load fell by 0.06 N·m: slipping
+    assert reflex.tighten(obs(on, 0.80)) == 0.0  # a new reference after the fingers moved
+    lost = on.copy()
+    lost[0] = 0
+    assert reflex.tighten(obs(lost, 0.80)) == reflex.step_deg  # a switch let go
+    with pytest.raises(ConfigError, match="oracle"):
+        make_policy("oracle+reflex")

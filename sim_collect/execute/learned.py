@@ -1,0 +1,108 @@
+"""Learned stop policies: a trained artifact decided in process, or the same decision asked of a running service.
+
+``model:<name>`` loads an artifact folder through :func:`graspprim.service.predictor.load_model` (one
+:class:`~graspprim.service.predictor.History` per trial), so it decides exactly as the service would;
+``service:<name>`` streams every frame over ``/v1/stop/stream?model=<name>`` (one connection per trial).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from graspprim.sim_collect.errors import ConfigError
+from graspprim.sim_collect.execute.policy_base import Policy, TrialContext
+from graspprim.sim_collect.world.env import Observation
+
+__all__ = ["ModelPolicy", "ServicePolicy"]
+
+
+class ModelPolicy(Policy):
+    """A trained stop (or hold) model, decided as the service decides (:mod:`graspprim.service.predictor`)."""
+
+    def __init__(self, name: str, folder: Path) -> None:
+        from graspprim.service.predictor import DECISION_TASKS, load_model
+
+        folder = Path(folder)
+        if not folder.is_dir():
+            raise ConfigError(f"model:{name}: no artifact folder {folder}")
+        self.model = load_model(name, folder)
+        if self.model.task not in DECISION_TASKS:
+            raise ConfigError(f"model:{name} is a {self.model.task!r} model; a stop policy needs one of "
+                              f"{list(DECISION_TASKS)}")
+        self.name = f"model:{name}"
+        self._history = None
+
+    def reset(self, context: TrialContext | None = None) -> None:
+        from graspprim.service.predictor import History
+
+        self._history = History()
+
+    def decide(self, obs: Observation) -> bool:
+        group = (int(obs.M), tuple(int(v) for v in obs.T), tuple(int(v) for v in obs.P), int(obs.A_bin))
+        stop, _p = self.model.decide(group, self._history)
+        return bool(stop)
+
+    def describe(self) -> dict[str, Any]:
+        card = self.model.card
+        return {"kind": "model", "model": card.get("model"), "task": self.model.task,
+                "history": self.model.history, "version": self.model.version}
+
+
+class ServicePolicy(Policy):
+    """Stop decisions from a running service's WebSocket ``/v1/stop/stream`` (one connection per trial).
+
+    Args:
+        url: the service's base URL (``http://host:port`` or ``ws://host:port``).
+        model: the model name (``?model=``).
+        api_key: sent as ``X-API-Key`` when the service requires one.
+        timeout_s: per-reply timeout (s).
+    """
+
+    def __init__(self, url: str, model: str, api_key: str | None = None, timeout_s: float = 10.0) -> None:
+        base = str(url).rstrip("/")
+        if base.startswith("http://") or base.startswith("https://"):
+            base = "ws" + base[len("http"):]
+        elif not base.startswith(("ws://", "wss://")):
+            base = "ws://" + base
+        self.url = f"{base}/v1/stop/stream?model={model}"
+        self.name = f"service:{model}"
+        self.api_key = api_key
+        self.timeout_s = timeout_s
+        self._ws = None
+        self._cm = None
+        self._seq = 0
+        self.version: str | None = None
+
+    def reset(self, context: TrialContext | None = None) -> None:
+        from websockets.sync.client import connect
+
+        self.close()
+        headers = {"X-API-Key": self.api_key} if self.api_key else None
+        try:
+            self._cm = connect(self.url, additional_headers=headers, open_timeout=self.timeout_s)
+            self._ws = self._cm.__enter__()  # the connection lives for one trial; close() exits it
+        except Exception as exc:  # noqa: BLE001 - connection refused, handshake rejected (401, 404...)
+            raise ConfigError(f"{self.name}: cannot open {self.url}: {exc}") from exc
+        self._seq = 0
+
+    def decide(self, obs: Observation) -> bool:
+        import json
+
+        self._seq += 1
+        message = {"mode": int(obs.M), "tactile": [int(v) for v in obs.T], "pressure": [int(v) for v in obs.P],
+                   "angle_deg": float(min(180.0, max(0.0, obs.A_deg))), "seq": self._seq}
+        self._ws.send(json.dumps(message))
+        reply = json.loads(self._ws.recv(timeout=self.timeout_s))
+        if "error" in reply:
+            raise ConfigError(f"{self.name}: the service refused a group: {reply['error']}")
+        self.version = reply.get("version")
+        return bool(reply["stop"])
+
+    def close(self) -> None:
+        if self._ws is not None:
+            cm, self._cm, self._ws = self._cm, None, None
+            cm.__exit__(None, None, None)
+
+    def describe(self) -> dict[str, Any]:
+        return {"kind": "service", "url": self.url, "version": self.version}
