@@ -26,6 +26,7 @@ from graspprim.sim_collect.world.catalog import find_object, load_catalog
 from graspprim.sim_collect.world.env import Observation
 
 POLICY_KEYS = {*RATE_KEYS, "n_trials", "mean_stop_angle_deg", "mean_frames_to_stop", "mean_time_to_grasp_s",
+               "mean_max_squeeze_n",
                "mean_cup_deform_rate", "view_rule_agreement", "policy", "per_object", "seen", "unseen"}
 TABLE = {"fingertip": 12, "palm": 20, "wrapping": 14}
 
