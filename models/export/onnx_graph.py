@@ -1,8 +1,10 @@
 """``graspprim export --format onnx``: a tree or forest artifact as one ONNX graph with its own stop decision.
 
 skl2onnx converts the estimator after ``CurrentGroup`` (so the graph takes exactly the model's inputs, the
-card's column names in its metadata) with ``zipmap=False``; three nodes are appended so the graph answers the
-question the robot asks: output ``stop`` (int64, 1 = stop closing now) is ``p_hold > p_go_on`` for task
+card's column names in its metadata) with ``zipmap=False``, its thresholds first rounded down to float32
+(:func:`float32_thresholds`, so continuous inputs such as a raw load split as in sklearn); a few nodes are
+appended so the graph answers the question the robot asks: output ``stop`` (int64, 1 = stop closing now) is
+``p_hold > p_go_on`` for task
 ``stop`` (sklearn's argmax, ties to 0) or ``p_hold >= tau`` for task ``hold``; ``p_hold`` (float32) and the
 converter's ``label`` / ``probabilities`` stay. The metadata holds the version, the sha256 of ``model.skops``,
 the task, the decision rule and the input names.
@@ -22,7 +24,7 @@ from graspprim.models.export.errors import ExportError
 from graspprim.models.export.exportable import ExportableModel, load_exportable
 from graspprim.models.export.verify import compare, dataset_design
 
-__all__ = ["ONNX_FILE", "ONNX_SUPPORTED", "OnnxDecider", "check_onnx", "export_onnx"]
+__all__ = ["ONNX_FILE", "ONNX_SUPPORTED", "OnnxDecider", "check_onnx", "export_onnx", "float32_thresholds"]
 
 ONNX_FILE = "model.onnx"
 #: Models ``--format onnx`` writes (card model name -> final estimator class).
@@ -56,6 +58,27 @@ def _append_decision(onnx_model: Any, model: ExportableModel) -> None:
                          helper.make_tensor_value_info("p_hold", TensorProto.FLOAT, [None])])
 
 
+def float32_thresholds(final: Any) -> Any:
+    """A copy of a tree or forest whose split thresholds are rounded *down* to float32.
+
+    sklearn compares a float32 input x with a float64 threshold t; ONNX trees hold float32 thresholds. Rounded to
+    the nearest float32, t may move above itself, and an input equal to that float would go left in ONNX and
+    right in sklearn. With t' the largest float32 <= t, ``x <= t`` and ``x <= t'`` agree for every float32 x.
+    skl2onnx 1.20 already stores such a t' (checked on thresholds that round up); rounding here keeps the
+    guarantee whatever the converter's version does.
+    """
+    import copy
+
+    out = copy.deepcopy(final)
+    for est in getattr(out, "estimators_", [out]):
+        thr = est.tree_.threshold  # a writable view of the node array
+        internal = est.tree_.children_left != -1
+        down = thr[internal].astype(np.float32)
+        down = np.where(down.astype(np.float64) > thr[internal], np.nextafter(down, np.float32(-np.inf)), down)
+        thr[internal] = down.astype(np.float64)
+    return out
+
+
 def to_onnx(model: ExportableModel) -> Any:
     """The ONNX ``ModelProto`` of ``model.final`` with the ``stop`` / ``p_hold`` outputs and metadata."""
     from onnx import checker, helper
@@ -63,8 +86,9 @@ def to_onnx(model: ExportableModel) -> Any:
     from skl2onnx.common.data_types import FloatTensorType
 
     n = len(model.input_names)
-    onx = convert_sklearn(model.final, initial_types=[("features", FloatTensorType([None, n]))],
-                          options={id(model.final): {"zipmap": False}}, target_opset=dict(_OPSET))
+    final = float32_thresholds(model.final)
+    onx = convert_sklearn(final, initial_types=[("features", FloatTensorType([None, n]))],
+                          options={id(final): {"zipmap": False}}, target_opset=dict(_OPSET))
     _append_decision(onx, model)
     rule = (f"stop = p_hold >= {model.threshold!r} (hold-ability tau)" if model.task == "hold"
             else "stop = p_hold > 1 - p_hold (sklearn predict)")

@@ -86,3 +86,42 @@ def test_compare_reports_disagreement() -> None:
 def test_temporal_is_refused_with_the_reason(tmp_path) -> None:
     with pytest.raises(NotExportableError, match="GRU over the execution's history"):
         export_onnx(cached_artifacts() / "temporal", tmp_path / "onnx")
+
+
+def test_continuous_input_splits_as_in_sklearn(tmp_path) -> None:
+    """A raw continuous input (a load in N·m): sklearn's float64 threshold between two training values 3 float32
+    steps apart lies halfway between two float32 numbers (and rounds up to the next one for 3.1, 1.3 and 1.7);
+    every float32 in between goes to the same side in the graph as in sklearn."""
+    from sklearn.pipeline import Pipeline
+    from sklearn.tree import DecisionTreeClassifier
+
+    from graspprim.models.artifacts import save_artifact
+    from graspprim.models.card import build_card
+    from graspprim.models.export.exportable import load_exportable
+    from graspprim.models.features import GROUP_FEATURES, CurrentGroup
+
+    up = np.float32(np.inf)
+    lows = np.float32([1.1, 1.3, 1.7, 2.2, 3.1, 0.7, 0.55])
+    steps = [lows]
+    for _ in range(3):
+        steps.append(np.nextafter(steps[-1], up))
+    highs = steps[3]
+    train = np.zeros((2 * len(lows), 21), np.float32)
+    train[:, 0], train[:, 20] = 1.0, np.concatenate([lows, highs])
+    y = np.concatenate([np.zeros(len(lows)), np.ones(len(lows))]).astype(np.int64)
+    y[train[:, 20] < 1.0] ^= 1  # two different thresholds' sides, so the tree needs several splits
+    est = Pipeline([("current", CurrentGroup(n_features=21)),
+                    ("clf", DecisionTreeClassifier(random_state=0))]).fit(train, y)
+    names = [*GROUP_FEATURES, "L_Nm"]
+    card = build_card(task="stop", model="dt", estimator=est, features=names, history=0, dataset=None,
+                      n_rows=len(y), n_positives=int(y.sum()), fit_seconds=0.0, seed=0, cv=None,
+                      extra={"model_inputs": names})
+    folder = save_artifact(est, card, tmp_path / "dt_load")
+    export_onnx(folder, tmp_path / "onnx")
+    rows = np.zeros((4 * len(lows), 21), np.float32)
+    rows[:, 0], rows[:, 20] = 1.0, np.concatenate(steps)
+    model = load_exportable(folder, {"dt": (DecisionTreeClassifier,)}, "ONNX")
+    want, _ = model.decide(rows)
+    got, _ = OnnxDecider(tmp_path / "onnx" / ONNX_FILE).decide(rows)
+    assert np.array_equal(model.decide(train)[0], y == 1)  # the tree separates every pair
+    assert np.array_equal(got, want.astype(np.int64))
