@@ -2,10 +2,10 @@
 
 Episodes are planned up front (:func:`plan_episodes`), executed by local worker processes or Ray
 tasks, and handed to a single :class:`~graspprim.dataset.writer.DatasetWriter` in the driver,
-which makes each one durable as it arrives and rewrites the consolidated LeRobot files every few
-episodes. Every episode is a pure function of (catalog, seed, index), so the bytes on disk do not
-depend on the worker count, the backend or on interruptions: ``--resume`` runs only the
-episodes that are not yet durable.
+which makes each one durable as it arrives and appends them to the LeRobot files every few
+episodes (closed files are never rewritten). Every episode is a pure function of (catalog, seed,
+index), so the bytes on disk do not depend on the worker count, the backend or on interruptions:
+``--resume`` runs only the episodes that are not yet durable.
 """
 
 from __future__ import annotations
@@ -23,6 +23,10 @@ from graspprim.sim_collect.world.catalog import ObjectSpec, find_object, load_ca
 
 BACKENDS = ("local", "ray")
 RUN_FILE = "graspprim_collect.json"
+# Every `consolidate_every` episodes the writer appends what is staged, but only once it is at least this share
+# of the open data file (an append rewrites that file): the cost per episode then stays flat as files fill.
+CONSOLIDATE_MIN_GROWTH = 0.25
+RAY_TASK_RETRIES = 3  # a task whose worker process dies (SIGKILL, OOM, a node lost) runs again, on any node
 
 
 @dataclass(frozen=True)
@@ -40,7 +44,8 @@ class CollectConfig:
         resume: continue an interrupted run in ``out``.
         fps: frame rate of the data groups (Hz).
         primitive_mix: ``rule`` (the paper's width/thickness rule) or ``all`` (every primitive).
-        consolidate_every: rewrite the LeRobot files after this many new episodes.
+        consolidate_every: append staged episodes to the LeRobot files after this many new episodes (when they
+            are at least :data:`CONSOLIDATE_MIN_GROWTH` of the open data file; the last append is unconditional).
     """
 
     out: Path
@@ -97,19 +102,26 @@ def _iter_local(jobs: list[tuple], workers: int) -> Iterator[EpisodeResult]:
 
 
 def _iter_ray(jobs: list[tuple], workers: int, address: str | None) -> Iterator[EpisodeResult]:
+    loopback = address is None or address.split(":")[0] in ("127.0.0.1", "localhost")
+    if loopback:
+        # Read when ray is first imported: without it Ray swaps 127.0.0.1 for the machine's external address.
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
     try:
         import ray
     except ImportError as exc:
         raise ConfigError("the ray backend needs the optional extra: pip install 'graspprim[ray]'") from exc
-    os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # keep a local cluster on loopback
     started = not ray.is_initialized()
     if started:
         if address:
-            ray.init(address=address, include_dashboard=False, log_to_driver=False)
+            # An existing cluster (``ray start --head`` and ``ray start --address`` on each machine). A cluster
+            # on loopback keeps the driver there too; on a real one the driver advertises its own address.
+            ray.init(address=address, log_to_driver=False, **({"_node_ip_address": "127.0.0.1"} if loopback else {}))
         else:
             ray.init(num_cpus=workers, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False)
     try:
-        remote = ray.remote(num_cpus=1)(_run_one)
+        # Over the wire: each task's (EpisodePlan, ObjectSpec, fps) goes out pickled, its EpisodeResult (the
+        # frames as numpy arrays and the episode meta) comes back through the object store; nothing else.
+        remote = ray.remote(num_cpus=1, max_retries=RAY_TASK_RETRIES)(_run_one)
         pending = [remote.remote(job) for job in jobs]
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
@@ -173,7 +185,7 @@ def collect(cfg: CollectConfig, on_start: Callable[[int, int], None] | None = No
         stats.results.append(result)
         since += 1
         if since >= cfg.consolidate_every:
-            writer.consolidate()
+            writer.consolidate(min_growth=CONSOLIDATE_MIN_GROWTH)
             since = 0
         if on_episode is not None:
             on_episode(result)

@@ -1,0 +1,166 @@
+"""``graspprim collect --backend ray --address`` against a real Ray cluster of separate processes on loopback.
+
+The cluster is started as a user would start one (``ray start --head``; see :func:`loopback_cluster` for why it
+is one node on loopback), the collection runs through the CLI in its own process, and the test checks that the
+files are those of a local collection, that a Ray worker process SIGKILLed mid-task is retried (every episode
+exactly once), and that a SIGKILLed driver resumed with ``--resume`` against the same cluster finishes with the
+same bytes.
+
+The cluster is torn down by process id: every process whose command line names this test's own Ray temp folder,
+and their children. (``ray stop`` would also stop any other Ray instance on the machine.)
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import pytest
+
+from graspprim.sim_collect.collect.loop import CollectConfig, collect
+from tests.sim_collect.collect.test_collect import SMALL_CATALOG
+
+pytest.importorskip("ray")
+
+RAY = Path(sys.executable).parent / "ray"
+EPISODES, SEED = 4, 4
+START_TIMEOUT_S = 120
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def _processes() -> dict[int, tuple[int, str]]:
+    """pid -> (parent pid, command line) of every process we can read."""
+    out = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat", "rb") as fh:
+                ppid = int(fh.read().rsplit(b")", 1)[1].split()[1])
+            with open(f"/proc/{entry}/cmdline", "rb") as fh:
+                cmd = fh.read().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        out[int(entry)] = (ppid, cmd)
+    return out
+
+
+def _cluster_pids(temp_dir: Path) -> dict[int, str]:
+    """The processes of the cluster rooted in ``temp_dir`` (named there, or their descendants)."""
+    procs = _processes()
+    mine = {pid for pid, (_, cmd) in procs.items() if str(temp_dir) in cmd and pid != os.getpid()}
+    grew = True
+    while grew:
+        kids = {pid for pid, (ppid, _) in procs.items() if ppid in mine} - mine
+        mine |= kids
+        grew = bool(kids)
+    return {pid: procs[pid][1] for pid in mine}
+
+
+def _stop_cluster(temp_dir: Path) -> None:
+    for sig, wait_s in ((signal.SIGTERM, 5.0), (signal.SIGKILL, 2.0)):
+        pids = _cluster_pids(temp_dir)
+        for pid in pids:
+            try:
+                os.kill(pid, sig)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + wait_s
+        while time.monotonic() < deadline and _cluster_pids(temp_dir):
+            time.sleep(0.2)
+
+
+@contextmanager
+def loopback_cluster(temp_dir: Path, cpus: int = 2) -> Iterator[str]:
+    """A Ray head node of ``cpus`` CPUs bound to 127.0.0.1, started by ``ray start``; yields its address.
+
+    ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` is what keeps Ray 2.61 on loopback (without it, it replaces
+    127.0.0.1 by the machine's address); with it, Ray refuses ``ray start --address`` for extra nodes, so the
+    cluster on loopback is one node. Its GCS, raylet and workers are processes apart from the driver.
+    """
+    port = _free_port()
+    env = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0"}
+    try:
+        subprocess.run([str(RAY), "start", "--head", f"--port={port}", f"--num-cpus={cpus}",
+                        "--include-dashboard=false", "--node-ip-address=127.0.0.1", "--disable-usage-stats",
+                        f"--temp-dir={temp_dir}"], check=True, env=env, capture_output=True, timeout=START_TIMEOUT_S)
+        yield f"127.0.0.1:{port}"
+    finally:
+        _stop_cluster(temp_dir)
+        shutil.rmtree(temp_dir, ignore_errors=True)
+
+
+def _cli(out: Path, catalog: Path, address: str, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "graspprim.cli", "collect", "--out", str(out), "--episodes", str(EPISODES),
+            "--seed", str(SEED), "--objects", str(catalog), "--backend", "ray", "--address", address,
+            "--log-every", "0.5", *extra]
+
+
+def _dataset_files(root: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(root)): p.read_bytes() for d in ("data", "meta") for p in sorted((root / d).rglob("*"))
+            if p.is_file()}
+
+
+def _wait_for(predicate, timeout_s: float, what: str):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        got = predicate()
+        if got:
+            return got
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+
+
+@pytest.mark.slow
+def test_cluster_collect_is_local_bytes_through_worker_and_driver_kills(tmp_path):
+    catalog = tmp_path / "small.yaml"
+    catalog.write_text(SMALL_CATALOG)
+    collect(CollectConfig(out=tmp_path / "local", episodes=EPISODES, seed=SEED, objects=catalog, workers=2))
+    local = _dataset_files(tmp_path / "local")
+    temp_dir = Path(f"/tmp/gp-ray-{os.getpid()}")  # short: Ray's socket paths must fit in 107 bytes
+    with loopback_cluster(temp_dir) as address:
+        # 1. A Ray worker process is SIGKILLed while it runs an episode: Ray runs the task again.
+        proc = subprocess.Popen(_cli(tmp_path / "ray", catalog, address), stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, start_new_session=True)
+        try:
+            busy = _wait_for(lambda: [p for p, cmd in _cluster_pids(temp_dir).items() if "ray::_run_one" in cmd],
+                             90, "a Ray worker running an episode")
+            os.kill(busy[0], signal.SIGKILL)
+            _, err = proc.communicate(timeout=180)
+        finally:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+        assert proc.returncode == 0, err[-3000:]
+        assert _dataset_files(tmp_path / "ray") == local
+        assert f"collect: {EPISODES}/{EPISODES} episodes (100.0%)" in err  # the plain progress line (no TTY)
+
+        # 2. The driver is SIGKILLed mid-run and resumed against the same cluster.
+        killed = tmp_path / "driver_killed"
+        proc = subprocess.Popen(_cli(killed, catalog, address), stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, start_new_session=True)
+        try:
+            _wait_for(lambda: list((killed / "staging").glob("episode_*.parquet")), 120, "a first staged episode")
+        finally:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=30)
+        resumed = subprocess.run(_cli(killed, catalog, address, "--resume"), capture_output=True, text=True,
+                                 timeout=180)
+        assert resumed.returncode == 0, resumed.stderr[-3000:]
+        on_disk = int(re.search(rf"collect: (\d+)/{EPISODES} episodes", resumed.stderr).group(1))
+        assert 1 <= on_disk < EPISODES  # the resumed driver skipped what the killed one made durable, no more
+        assert _dataset_files(killed) == local
+    assert not _cluster_pids(temp_dir)  # torn down
