@@ -50,7 +50,11 @@ def test_allow_unauthenticated_serves_and_warns_at_start() -> None:
     try:
         conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
         conn.request("POST", "/v1/models/dt/reload")  # from loopback: allowed without a key
-        assert conn.getresponse().status == 200
+        r = conn.getresponse()
+        assert r.status == 200 and r.read()
+        conn.request("POST", "/v1/models/dt/reload", headers={"X-Forwarded-For": "203.0.113.5"})
+        r = conn.getresponse()  # as a reverse proxy on this host forwards a remote client: refused
+        assert r.status == 403 and b"--api-key-env" in r.read()
         conn.close()
     finally:
         proc.terminate()
