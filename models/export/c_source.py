@@ -93,10 +93,12 @@ def _header(model: ExportableModel, sig: GroupSignature | None, comment: str) ->
     return "\n".join(out + ["", "#endif /* GRASPPRIM_STOP_H */", ""])
 
 
-def _tree_function(tables: TreeTables) -> list[str]:
-    lines = ["static int graspprim_leaf(const float *x)", "{"]
+def _tree_function(tables: TreeTables, head: str, goes_right) -> list[str]:
+    """``head { ... }``: one labelled line per node in pre-order (a left child is the next line), leaves
+    returning their number; ``goes_right(feature, threshold_literal, binary)`` writes a split's condition."""
+    lines = [head, "{"]
     stack, first = [0], True
-    while stack:  # pre-order: each left child is the next line
+    while stack:
         node = stack.pop()
         label = "" if first else f"n{node}: "
         first = False
@@ -105,12 +107,39 @@ def _tree_function(tables: TreeTables) -> list[str]:
             lines.append(f"    {label}return {k}; /* leaf {k}: {tables.leaf_samples[k]} training groups */")
             continue
         j, t, right = tables.feature[node], tables.threshold[node], tables.right[node]
-        lines.append(f"    {label}if (!(x[{j}] <= {_num(t)})) goto n{right};")
+        lines.append(f"    {label}if ({goes_right(j, _num(t), 0.0 <= t < 1.0)}) goto n{right};")
         stack += [right, tables.left[node]]
     lines.append("}")
-    # labels are only jumped to when they are a right child; a left child's label is unused: drop those
+    # only right children are jumped to; drop the other labels (-Wunused-label)
     used = {int(m) for m in re.findall(r"goto n(\d+);", "\n".join(lines))}
     return [re.sub(r"^    n(\d+): ", lambda m: m.group(0) if int(m.group(1)) in used else "    ", ln) for ln in lines]
+
+
+def _group_functions(model: ExportableModel, tables: TreeTables, sig: GroupSignature) -> list[str]:
+    """The group entry points: the same tree with each split written on the typed arguments (bit tests, the
+    angle bin computed once), so no feature array is filled."""
+    names = model.input_names
+    params = sig.c_parameters().replace("uint8_t tactile", "unsigned tactile").replace("uint8_t pressure",
+                                                                                        "unsigned pressure")
+    args = ", ".join(p.split()[-1] for p in params.split(", "))
+    body = _tree_function(tables, f"static int graspprim_leaf_group({params})",
+                          lambda j, t, binary: sig.c_goes_right(names[j], t, binary))
+    locals_, used = [], args.split(", ")
+    if "A_bin" in names:
+        locals_.append("    const int a_bin = graspprim_angle_bin(angle_deg);")
+        used.append("a_bin")
+    if "L_bin" in names and sig.load_edges is not None:
+        locals_.append("    const int l_bin = graspprim_load_bin(L_Nm);")
+        used.append("l_bin")
+    locals_.append("    " + " ".join(f"(void){a};" for a in used) + " /* a tree need not read every input */")
+    out = body[:2] + locals_ + body[2:]
+    for fn, table, bad in (("graspprim_stop", "GRASPPRIM_LEAF_STOP", "GRASPPRIM_BAD_INPUT"),
+                           ("graspprim_p_hold", "GRASPPRIM_LEAF_P_HOLD", "-1.0")):
+        ret = "int" if fn == "graspprim_stop" else "double"
+        out += ["", f"{ret} {fn}({sig.c_parameters()})", "{",
+                f"    if (mode < 1 || mode > 3 || angle_deg != angle_deg) return {bad};",
+                f"    return {table}[graspprim_leaf_group({args})];", "}"]
+    return out
 
 
 def _source(model: ExportableModel, tables: TreeTables, sig: GroupSignature | None, comment: str) -> str:
@@ -122,7 +151,8 @@ def _source(model: ExportableModel, tables: TreeTables, sig: GroupSignature | No
            f"const char *const graspprim_feature_names[GRASPPRIM_N_FEATURES] = {{{names}}};", "",
            f"static const uint8_t GRASPPRIM_LEAF_STOP[{tables.n_leaves}] = {{{stops}}};",
            f"static const double GRASPPRIM_LEAF_P_HOLD[{tables.n_leaves}] = {{\n    {ps}}};", "",
-           *_tree_function(tables), "",
+           *_tree_function(tables, "static int graspprim_leaf(const float *x)",
+                           lambda j, t, binary: f"!(x[{j}] <= {t})"), "",
            "int graspprim_stop_features(const float features[GRASPPRIM_N_FEATURES])",
            "{", "    return GRASPPRIM_LEAF_STOP[graspprim_leaf(features)];", "}", "",
            "double graspprim_p_hold_features(const float features[GRASPPRIM_N_FEATURES])",
@@ -141,13 +171,7 @@ def _source(model: ExportableModel, tables: TreeTables, sig: GroupSignature | No
                 "        if (load_nm >= GRASPPRIM_LOAD_EDGES[mid]) lo = mid + 1; else hi = mid;", "    }",
                 "    return lo;", "}"]
     if sig is not None:
-        fill = "\n".join(f"    x[{i}] = {sig.c_expression(n)};" for i, n in enumerate(model.input_names))
-        for fn, table, bad in (("graspprim_stop", "GRASPPRIM_LEAF_STOP", "GRASPPRIM_BAD_INPUT"),
-                               ("graspprim_p_hold", "GRASPPRIM_LEAF_P_HOLD", "-1.0")):
-            ret = "int" if fn == "graspprim_stop" else "double"
-            out += ["", f"{ret} {fn}({sig.c_parameters()})", "{", "    float x[GRASPPRIM_N_FEATURES];",
-                    f"    if (mode < 1 || mode > 3 || angle_deg != angle_deg) return {bad};", fill,
-                    f"    return {table}[graspprim_leaf(x)];", "}"]
+        out += _group_functions(model, tables, sig)
     return "\n".join(out) + "\n"
 
 

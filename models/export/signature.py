@@ -76,6 +76,23 @@ class GroupSignature:
             return f"(float)graspprim_load_bin({LOAD_ARGUMENT})"
         return name
 
+    def c_goes_right(self, name: str, threshold: str, binary: bool) -> str:
+        """C99 condition "``name`` > ``threshold``" (a split's right branch) on the typed arguments and the locals
+        ``a_bin`` / ``l_bin`` of the group entry point; ``binary`` when 0 <= threshold < 1 (a bit test suffices)."""
+        if m := _MODE.match(name):
+            return f"mode == {m.group(1)}" if binary else f"!((mode == {m.group(1)} ? 1.0 : 0.0) <= {threshold})"
+        if b := _BIT.match(name):
+            arg = "tactile" if b.group(1) == "T" else "pressure"
+            bit = f"(({arg} >> {b.group(2)}) & 1u)"
+            return bit if binary else f"!((double){bit} <= {threshold})"
+        if name == "A_bin":
+            return f"!(a_bin <= {threshold})"
+        if name == "A_deg":
+            return f"!(angle_deg <= {threshold})"
+        if name == "L_bin" and self.load_edges is not None:
+            return f"!(l_bin <= {threshold})"
+        return f"!({name} <= {threshold})"
+
     def c_parameters(self) -> str:
         """The typed entry point's parameter list."""
         return ", ".join(["int mode", "uint8_t tactile", "uint8_t pressure", "float angle_deg",
