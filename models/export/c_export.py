@@ -34,7 +34,9 @@ def _readme(model: ExportableModel, sig, summary: dict[str, Any]) -> str:
                      for i, n in enumerate(model.input_names))
     entry = (f"`int graspprim_stop({sig.c_parameters()})` (and `graspprim_p_hold` with the same arguments): "
              "`mode` 1 fingertip / 2 palm / 3 wrapping, `tactile` / `pressure` with bit i (least significant "
-             "first) = switch i, `angle_deg` the drive-motor angle in degrees" if sig else
+             "first) = switch i, `angle_deg` the drive-motor angle in degrees"
+             + ("".join(f", `{e}`" for e in sig.extras) + " as the design matrix holds them (`L_Nm`: the servo load "
+                "in N·m, binned in C when the tree reads `L_bin`)" if sig and sig.extras else "") if sig else
              "none: this model reads earlier groups (`lag*` inputs); fill `features[]` as the design matrix does")
     return f"""# graspprim stop decision in C99
 
