@@ -11,8 +11,9 @@ import json
 import math
 import os
 import threading
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -41,6 +42,19 @@ def _fsync_dir(folder: Path) -> None:
         os.close(fd)
 
 
+def _atomic_write(path: Path, write: Callable[[BinaryIO], None]) -> None:
+    """Call ``write`` on a temp file beside ``path``, fsync it, and rename it over ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{threading.get_ident()}{TMP_MARK}{os.getpid()}")  # unique per thread
+    with open(tmp, "wb") as fh:
+        write(fh)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    _fsync_dir(path.parent)
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that it appears whole or not at all.
 
@@ -48,15 +62,7 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         path: Destination; its folder is created if needed.
         data: The complete file content.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{threading.get_ident()}{TMP_MARK}{os.getpid()}")  # unique per thread
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-    _fsync_dir(path.parent)
+    _atomic_write(path, lambda fh: fh.write(data))
 
 
 def parquet_bytes(table: pa.Table, row_group_size: int | None = None) -> bytes:
@@ -72,8 +78,9 @@ def parquet_bytes(table: pa.Table, row_group_size: int | None = None) -> bytes:
 
 
 def atomic_write_parquet(path: Path, table: pa.Table) -> None:
-    """Write ``table`` to ``path`` atomically with the fixed Parquet options."""
-    atomic_write_bytes(path, parquet_bytes(table))
+    """Write ``table`` to ``path`` atomically with the fixed Parquet options (the bytes of :func:`parquet_bytes`,
+    streamed to the temp file rather than held in memory)."""
+    _atomic_write(path, lambda fh: pq.write_table(table, fh, **_PARQUET_OPTIONS))
 
 
 def _clean_json(value: Any) -> Any:
