@@ -163,6 +163,18 @@ class _Execution:
         self.seq += 1
         return encode_group(*group, seq=self.seq), self.seq
 
+    def answered(self, texts: list[str], replies: list[dict[str, Any]]) -> tuple[list[Decision], tuple | None]:
+        """Decisions of the accepted groups (which enter the replay log) and the first error reply as
+        ``(message, field, seq)``, or ``None``."""
+        decisions, first_error = [], None
+        for text, reply in zip(texts, replies, strict=True):
+            if "error" in reply:
+                first_error = first_error or (reply["error"], reply.get("field"), reply.get("seq"))
+                continue
+            self.sent.append(text)
+            decisions.append(_decision(reply))
+        return decisions, first_error
+
 
 def _nodelay(sock: Any) -> None:
     if sock is not None:
@@ -253,7 +265,7 @@ class StopStreamClient:
         return ModelUnavailableError(reply.get("error") or closed.rcvd.reason or "the server closed the stream "
                                      "(policy violation: no such stop model)", reply.get("field"))
 
-    def _unavailable(self, reply: dict[str, Any]) -> bool:
+    def _unavailable(self, reply: Any) -> bool:
         """After an error reply without seq: True when the server also closed the stream (unknown model)."""
         from websockets.exceptions import ConnectionClosed
 
@@ -286,16 +298,9 @@ class StopStreamClient:
         raise AssertionError("unreachable")
 
     def _results(self, texts: list[str], replies: list[dict[str, Any]]) -> list[Decision]:
-        decisions, first_error = [], None
-        for text, reply in zip(texts, replies, strict=True):
-            if "error" in reply:
-                first_error = first_error or reply
-                continue
-            self._execution.sent.append(text)
-            decisions.append(_decision(reply))
-        if first_error is not None:
-            err = (first_error["error"], first_error.get("field"), first_error.get("seq"))
-            if first_error.get("seq") is None and (err[1] == "query.model" or self._unavailable(first_error)):
+        decisions, err = self._execution.answered(texts, replies)
+        if err is not None:
+            if err[2] is None and (err[1] == "query.model" or self._unavailable(err)):
                 self._drop()
                 raise ModelUnavailableError(*err)
             raise GroupRejectedError(*err)
@@ -437,16 +442,9 @@ class AsyncStopStreamClient:
         return False
 
     async def _results(self, texts: list[str], replies: list[dict[str, Any]]) -> list[Decision]:
-        decisions, first_error = [], None
-        for text, reply in zip(texts, replies, strict=True):
-            if "error" in reply:
-                first_error = first_error or reply
-                continue
-            self._execution.sent.append(text)
-            decisions.append(_decision(reply))
-        if first_error is not None:
-            err = (first_error["error"], first_error.get("field"), first_error.get("seq"))
-            if first_error.get("seq") is None and (err[1] == "query.model" or await self._unavailable()):
+        decisions, err = self._execution.answered(texts, replies)
+        if err is not None:
+            if err[2] is None and (err[1] == "query.model" or await self._unavailable()):
                 await self._drop()
                 raise ModelUnavailableError(*err)
             raise GroupRejectedError(*err)
