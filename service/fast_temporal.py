@@ -27,13 +27,14 @@ def _sigmoid(x: np.ndarray) -> np.ndarray:
 class NumpyGRU:
     """``p(stop)`` of a fitted ``TemporalClassifier`` from design-matrix rows (n, n_features_in_)."""
 
-    def __init__(self, weights: dict[str, np.ndarray], history: int) -> None:
+    def __init__(self, weights: dict[str, np.ndarray], history: int, inputs: str = "paper") -> None:
         w = {k: np.asarray(weights[k], dtype=np.float64) for k in _KEYS}
         self.H = w["gru.weight_hh_l0"].shape[1]
         self.W_ih, self.W_hh = w["gru.weight_ih_l0"], w["gru.weight_hh_l0"]
         self.b_ih, self.b_hh = w["gru.bias_ih_l0"], w["gru.bias_hh_l0"]
         self.w_out, self.b_out = w["head.weight"][0], float(w["head.bias"][0])
         self.history = history
+        self.inputs = inputs  # the input set of the rows (paper+load: one more column per slot)
 
     @classmethod
     def from_estimator(cls, est: Any, check_rows: int = 64, seed: int = 0) -> NumpyGRU | None:
@@ -43,7 +44,7 @@ class NumpyGRU:
         if not isinstance(weights, dict) or any(k not in weights for k in _KEYS) or len(weights) != len(_KEYS):
             return None
         try:
-            fast = cls(weights, int(est.history_))
+            fast = cls(weights, int(est.history_), getattr(est, "inputs", "paper"))
             rng = np.random.default_rng(seed)
             X = (rng.random((check_rows, int(est.n_features_in_))) < 0.5).astype(np.float32)
             X[:, 19] = rng.integers(0, 36, check_rows)  # A_bin of the current group
@@ -60,7 +61,7 @@ class NumpyGRU:
         """``p(stop)`` for rows X (n, n_features_in_), float64 (n,)."""
         from graspprim.models.temporal import windows_from_X
 
-        win = windows_from_X(np.asarray(X, dtype=np.float32), self.history).astype(np.float64)
+        win = windows_from_X(np.asarray(X, dtype=np.float32), self.history, self.inputs).astype(np.float64)
         n, steps, _ = win.shape
         H = self.H
         gi_all = win @ self.W_ih.T + self.b_ih  # (n, steps, 3H)

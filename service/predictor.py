@@ -4,6 +4,11 @@ Decision trees (``dt``) are compiled (:class:`graspprim.models.compiled.Compiled
 the temporal GRU runs as a verified NumPy forward pass (:mod:`graspprim.service.fast_temporal`); every other
 stop model gets its design-matrix row (current group + ``history`` lags with validity flags, as
 :func:`graspprim.models.features.design_matrix` builds it) and goes through ``predict_proba``.
+
+A model whose card says ``inputs: paper+load`` (:mod:`graspprim.models.inputs`) also reads the servo load: a
+group then must carry ``load_nm`` (the fifth value of :data:`~graspprim.service.group.GroupValues`), else the
+decision is refused with a :class:`~graspprim.service.errors.BadInputError` (422) naming the field. The tree
+reads the load's 0.05 N·m bin, the other models the raw N·m; ``paper`` models ignore a load they are sent.
 """
 
 from __future__ import annotations
@@ -18,11 +23,12 @@ from typing import Any
 
 import numpy as np
 
+from graspprim.models.inputs import DEFAULT_INPUTS, card_inputs, has_load, load_bin
+from graspprim.service.errors import BadInputError
 from graspprim.service.group import GroupValues, encode_current
 
 __all__ = ["History", "LoadedModel", "load_model"]
 
-_SLOT = 21  # 20 group features + validity flag per lag
 #: Longest history kept per stream (a model needing more than this sees zero-padded older slots).
 MAX_HISTORY = 64
 
@@ -58,8 +64,10 @@ class History:
         self.groups: deque[list[float]] = deque(maxlen=MAX_HISTORY)
 
     def row(self, current: list[float], k: int) -> list[float]:
-        """Design-matrix row: ``current`` then lags 1..k (each 20 features + valid flag, zeros when absent)."""
+        """Design-matrix row: ``current`` then lags 1..k (each the group's features + valid flag, zeros when
+        absent)."""
         row = list(current)
+        slot = len(current) + 1
         groups = self.groups
         n = len(groups)
         skip = 1 if n and groups[-1] == current else 0  # still inside the last group
@@ -68,7 +76,7 @@ class History:
                 row += groups[-j]
                 row.append(1.0)
             else:
-                row += [0.0] * _SLOT
+                row += [0.0] * slot
         return row
 
     def push(self, current: list[float]) -> None:
@@ -90,6 +98,7 @@ class LoadedModel:
         compiled: The compiled tree for ``dt`` models, else ``None``.
         fast: The verified NumPy forward pass of a ``temporal`` model (:mod:`graspprim.service.fast_temporal`).
         history: Lags the estimator's rows carry (0 for a bare 20-column model).
+        inputs: The card's input set (``paper``, or ``paper+load``: every group must carry ``load_nm``).
     """
 
     name: str
@@ -101,6 +110,7 @@ class LoadedModel:
     fast: Any = None
     history: int = 0
     n_features: int = 20
+    inputs: str = DEFAULT_INPUTS
     loaded_at: float = field(default_factory=time.time)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
@@ -129,19 +139,52 @@ class LoadedModel:
         classes = list(getattr(est, "classes_", [0, 1]))
         return proba[:, classes.index(1)] if 1 in classes else proba[:, -1]
 
+    @property
+    def needs_load(self) -> bool:
+        """True when the model reads the servo load (input set ``paper+load``)."""
+        return has_load(self.inputs)
+
+    def _load_of(self, g: GroupValues, field: str) -> float | None:
+        """The group's load (N·m) for a ``paper+load`` model, ``None`` for a paper model.
+
+        Raises:
+            BadInputError: a ``paper+load`` model and a group without ``load_nm`` (422, naming ``field``).
+        """
+        if not self.needs_load:
+            return None
+        load = g[4] if len(g) > 4 else None
+        if load is None:
+            raise BadInputError(f"model {self.name!r} reads the servo load (input set 'paper+load'): send "
+                                "load_nm, the drive servo's load reading in N·m, with every group", field)
+        return float(load)
+
+    def _encode(self, g: GroupValues, load: float | None) -> list[float]:
+        return encode_current(g[0], g[1], g[2], g[3], load)
+
+    def _compiled_decide(self, g: GroupValues, load: float | None) -> tuple[int, float]:
+        if load is None:
+            return self.compiled.decide(g[0], g[1], g[2], g[3])
+        return self.compiled.decide(g[0], g[1], g[2], g[3], load_bin(load))
+
     def _threshold(self) -> float:
         if self.task == "hold":  # P(hold) >= the tau tuned in training (graspprim train --target hold)
             return float(self.card["decision_threshold"])
         return float(getattr(self.estimator, "threshold", 0.5))
 
-    def decide(self, g: GroupValues, history: History | None = None) -> tuple[bool, float]:
-        """Stop decision for one group; ``history`` (if given) supplies the previous groups and is updated."""
+    def decide(self, g: GroupValues, history: History | None = None,
+               field: str = "body.load_nm") -> tuple[bool, float]:
+        """Stop decision for one group; ``history`` (if given) supplies the previous groups and is updated.
+
+        Raises:
+            BadInputError: the model reads the load and ``g`` has none (``field`` names it).
+        """
+        load = self._load_of(g, field)
         if self.compiled is not None:
-            label, p = self.compiled.decide(*g)
+            label, p = self._compiled_decide(g, load)
             if history is not None and self.history:
-                history.push(encode_current(*g))
+                history.push(self._encode(g, load))
             return self._compiled_stop(label, p), p
-        current = encode_current(*g)
+        current = self._encode(g, load)
         row = history.row(current, self.history) if history is not None else History().row(current, self.history)
         if history is not None:
             history.push(current)
@@ -157,23 +200,34 @@ class LoadedModel:
     def _compiled_stop(self, label: int, p: float) -> bool:
         return p >= self._threshold() if self.task == "hold" else bool(label == 1)
 
-    def decide_many(self, groups: list[GroupValues], sequence: bool) -> list[tuple[bool, float]]:
-        """Decisions for many groups: independent (no history) or, with ``sequence``, one execution in order."""
+    def decide_many(self, groups: list[GroupValues], sequence: bool,
+                    field: str = "body.groups") -> list[tuple[bool, float]]:
+        """Decisions for many groups: independent (no history) or, with ``sequence``, one execution in order.
+
+        Raises:
+            BadInputError: the model reads the load and group ``i`` has none (``{field}.{i}.load_nm``).
+        """
+        loads = [self._load_of(g, f"{field}.{i}.load_nm") for i, g in enumerate(groups)]
         if self.compiled is not None:
-            return [(self._compiled_stop(lab, p), p) for lab, p in (self.compiled.decide(*g) for g in groups)]
+            return [(self._compiled_stop(lab, p), p)
+                    for lab, p in (self._compiled_decide(g, load) for g, load in zip(groups, loads, strict=True))]
         hist = History()
         rows = []
-        for g in groups:
-            current = encode_current(*g)
+        for g, load in zip(groups, loads, strict=True):
+            current = self._encode(g, load)
             rows.append((hist if sequence else History()).row(current, self.history))
             if sequence:
                 hist.push(current)
         ps = self._proba(np.asarray(rows, dtype=np.float32).reshape(len(rows), self.n_features))
         return [(self._stop_of(float(p)), float(p)) for p in ps]
 
-    def naive_decide(self, g: GroupValues) -> tuple[bool, float]:
+    def naive_decide(self, g: GroupValues, field: str = "body.load_nm") -> tuple[bool, float]:
         """The same decision through sklearn's ``predict`` + ``predict_proba`` on one row (the naive baseline)."""
-        row = np.asarray([History().row(encode_current(*g), self.history)], dtype=np.float32)
+        load = self._load_of(g, field)
+        current = self._encode(g, load)
+        if load is not None and self.compiled is not None:  # the tree's row reads the load's bin
+            current[-1] = float(load_bin(load))
+        row = np.asarray([History().row(current, self.history)], dtype=np.float32)
         est = self.estimator
         with self._lock:
             label = est.predict(row)[0]
@@ -206,20 +260,21 @@ def load_model(name: str, folder: Path) -> LoadedModel:
     version = f"{card.get('created_at', 'unknown')}+{_sha256_prefix(folder / MODEL_NAME)}"
     model = LoadedModel(name=name, folder=folder, version=version, card=card, estimator=estimator)
     if card.get("task") in DECISION_TASKS:
+        model.inputs = card_inputs(card)
         n_features = int(getattr(estimator, "n_features_in_", 20))
         model.n_features = n_features
         try:
-            model.history = history_of(n_features)
+            model.history = history_of(n_features, model.inputs)
         except Exception:  # noqa: BLE001 - a stop model with an unexpected width: use the card's value
             model.history = int(card.get("history") or 0)
         if card.get("model") == "dt":
             from graspprim.models.compiled import CompiledTree
 
-            model.compiled = CompiledTree.from_sklearn(estimator)
+            model.compiled = CompiledTree.from_sklearn(estimator, model.inputs)
         else:
             if card.get("model") == "temporal":
                 from graspprim.service.fast_temporal import NumpyGRU
 
                 model.fast = NumpyGRU.from_estimator(estimator)
-            model.decide((1, (0,) * 8, (0,) * 8, 0))  # warm up (e.g. builds a torch module) before any request
+            model.decide((1, (0,) * 8, (0,) * 8, 0, 0.2))  # warm up (e.g. builds a torch module) before any request
     return model

@@ -33,6 +33,10 @@ class Group(BaseModel):
     pressure: Bits = Field(description="8 suction-cup pressure switches (1 = vacuum past -40 kPa), each 0 or 1 "
                                        "(0.0 / 1.0 accepted; booleans refused).")
     angle_deg: finite_float(ge=0.0, le=180.0) = Field(description="Drive-motor angle, degrees (a JSON number).")
+    load_nm: finite_float(ge=-10.0, le=10.0) | None = Field(
+        None, description="Drive-servo load reading, N·m (~0.2 closing freely, ~0.5-1 on a firm wrap, stall ~2; "
+                          "|value| <= 10 catches a unit mistake). Required by models trained on the 'paper+load' "
+                          "input set (their card's `inputs`), ignored by 'paper' models.")
 
 
 class StreamMessage(Group):

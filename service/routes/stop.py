@@ -22,7 +22,7 @@ ModelQuery = Annotated[str | None, Query(pattern=NAME_PATTERN, examples=["dt"], 
 
 
 def values_of(g: Group) -> GroupValues:
-    return mode_number(g.mode), tuple(g.tactile), tuple(g.pressure), angle_bin(g.angle_deg)
+    return mode_number(g.mode), tuple(g.tactile), tuple(g.pressure), angle_bin(g.angle_deg), g.load_nm
 
 
 @router.post("", response_model=StopDecision, summary="Stop decision for one data group")

@@ -87,12 +87,12 @@ async def stop_stream(websocket: WebSocket) -> None:
                     raise BadInputError(f"message of {len(raw)} bytes; the limit is {limit}", None)
                 msg = validate(raw)
                 g = (msg.mode if type(msg.mode) is int else MODE_NAMES[msg.mode], tuple(msg.tactile),
-                     tuple(msg.pressure), angle_bin(msg.angle_deg))
+                     tuple(msg.pressure), angle_bin(msg.angle_deg), msg.load_nm)
                 model = registry.stop_model(name)
                 if model.inline:
-                    stop, p = model.decide(g, history)
+                    stop, p = model.decide(g, history, "load_nm")
                 else:  # e.g. a 200-tree forest: keep the event loop (and the other streams) free
-                    stop, p = await run_in_threadpool(model.decide, g, history)
+                    stop, p = await run_in_threadpool(model.decide, g, history, "load_nm")
                 reply = json.dumps({"stop": stop, "p_hold": p, "model": model.name, "version": model.version,
                                     "seq": msg.seq})
                 metrics.decision(model.name, stop, "stream")
