@@ -112,11 +112,13 @@ def read_checks(params_cls: type) -> dict[str, Check]:
     return out
 
 
-def _bound(value: Any, side: str, checks: dict[str, Check], notes: list[str], name: str) -> Any:
+def _bound(value: Any, side: str, checks: dict[str, Check], notes: list[str]) -> Any:
+    """A numeric bound for the schema: ``value``, or for ``("field", other)`` that field's own bound on the same
+    side (the relation itself goes into ``notes``, for the description)."""
     if isinstance(value, tuple) and value[:1] == ("field",):
         other = checks.get(value[1])
         notes.append(f"must be {'at least' if side == 'low' else 'at most'} `{value[1]}` (checked by the planner)")
-        return None if other is None else _bound(getattr(other, side), side, checks, notes, name)
+        return None if other is None else _bound(getattr(other, side), side, checks, notes)
     return value
 
 
@@ -132,8 +134,8 @@ def _field_type(planner: str, name: str, hint: Any, check: Check | None, checks:
     notes: list[str] = []
     low = high = None
     if check is not None and check.kind != "check_choice":
-        low = _bound(check.low, "low", checks, notes, name)
-        high = _bound(check.high, "high", checks, notes, name)
+        low = _bound(check.low, "low", checks, notes)
+        high = _bound(check.high, "high", checks, notes)
     low_open = check is not None and check.low_open
     floor, cap = SERVICE_LIMITS.get((planner, name), (None, None))
     if floor is not None and (low is None or floor >= low):
