@@ -2,14 +2,47 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 from sklearn.tree import DecisionTreeClassifier
 
 REPO = Path(__file__).resolve().parents[1]
 """The repository root (tests/ is not installed, so paths to bench/ and the package folders start here)."""
+LEROBOT_PY = REPO / ".venv-lerobot" / "bin" / "python"
+"""LeRobot 0.4.4's own interpreter (``make lerobot-env``), to prove LeRobot itself reads and writes our datasets."""
+LEROBOT_PRELUDE = r'''
+import torch
+try:  # torchvision from the registry lacks its C++ ops beside the CPU torch: register the op schemas first
+    torch._C._dispatch_find_schema_or_throw("torchvision::nms", "")
+except RuntimeError:
+    _lib = torch.library.Library("torchvision", "DEF")
+    _lib.define("nms(Tensor dets, Tensor scores, float iou_threshold) -> Tensor")
+    _lib.define("qnms(Tensor dets, Tensor scores, float iou_threshold) -> Tensor")
+import numpy as np
+from lerobot.datasets.lerobot_dataset import LeRobotDataset
+'''
+"""The start of every script run in LeRobot's venv: the torchvision op shim, numpy and ``LeRobotDataset``."""
+
+
+def run_lerobot(script: str, args: list[str], tmp: Path) -> subprocess.CompletedProcess:
+    """Run ``LEROBOT_PRELUDE + script`` in LeRobot's venv, offline with a private HF home under ``tmp``.
+
+    Skips the test when the venv is missing; fails it (with LeRobot's stderr) when the script fails.
+    """
+    if not LEROBOT_PY.exists():
+        pytest.skip("LeRobot 0.4.4 venv missing: run `make lerobot-env`")
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("HF_", "PYTHON"))}
+    env.update(HF_HUB_OFFLINE="1", HF_DATASETS_OFFLINE="1", HF_HOME=str(tmp / "hf"),
+               HF_LEROBOT_HOME=str(tmp / "hf" / "lerobot"))
+    proc = subprocess.run([str(LEROBOT_PY), "-c", LEROBOT_PRELUDE + script, *args], capture_output=True, text=True,
+                          env=env, cwd=tmp, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    return proc
 
 
 class NoProbaClassifier:

@@ -1,7 +1,8 @@
 """Closed-loop evaluation: stop policies (:mod:`.policies` names them; the interface :mod:`.policy_base`, the
 baselines :mod:`.baselines` with the force-limit rule and the oracle, learned models in process or over the
 service :mod:`.learned`, the slip reflex :mod:`.reflex`), trials that see, close, stop, lift and score
-(:mod:`.executor`), the primitive from the trial's depth view (:mod:`.grasp_view`), the paper's cup experiment (:mod:`.cup_experiment`), the run's summary
+(:mod:`.executor`), the primitive from the trial's depth view (:mod:`.grasp_view`), the paper's cup experiment
+(:mod:`.cup_experiment`), the run's summary
 (:mod:`.summary`), report (:mod:`.report`) and rendered frames (:mod:`.grasp_frames`), and ``graspprim
 execute`` (:mod:`.cli`).
 

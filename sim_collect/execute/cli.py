@@ -21,7 +21,7 @@ TUNED_BASELINES = ["fixed-angle", "force-limit"]
 #: ``--experiment`` values.
 EXPERIMENTS = ("objects", "cups")
 #: Catalogs shipped in ``graspprim.sim_collect.objects`` that ``--objects`` / ``--unseen-objects`` take by name.
-SHIPPED_CATALOGS = ("default", "unseen")
+SHIPPED_CATALOGS = ("default", "unseen", "household")
 DEFAULT_TRIALS = {"objects": 3, "cups": 10}
 
 

@@ -39,7 +39,9 @@ class ModelPolicy(Policy):
         self._history = History()
 
     def decide(self, obs: Observation) -> bool:
-        group = (int(obs.M), tuple(int(v) for v in obs.T), tuple(int(v) for v in obs.P), int(obs.A_bin))
+        # The servo load goes with every group: a paper+load model reads it, a paper model ignores it.
+        group = (int(obs.M), tuple(int(v) for v in obs.T), tuple(int(v) for v in obs.P), int(obs.A_bin),
+                 float(obs.L_nm))
         stop, _p = self.model.decide(group, self._history)
         return bool(stop)
 
@@ -91,7 +93,8 @@ class ServicePolicy(Policy):
 
         self._seq += 1
         message = {"mode": int(obs.M), "tactile": [int(v) for v in obs.T], "pressure": [int(v) for v in obs.P],
-                   "angle_deg": float(min(180.0, max(0.0, obs.A_deg))), "seq": self._seq}
+                   "angle_deg": float(min(180.0, max(0.0, obs.A_deg))), "load_nm": float(obs.L_nm),
+                   "seq": self._seq}
         self._ws.send(json.dumps(message))
         reply = json.loads(self._ws.recv(timeout=self.timeout_s))
         if "error" in reply:

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +20,7 @@ from graspprim.dataset.staging import write_staged
 from graspprim.dataset.stats import QUANTILES, feature_stats
 from graspprim.dataset.synthetic import synthetic_episode
 from graspprim.dataset.validation import check_episode_record
+from tests.helpers import run_lerobot
 
 FPS = 100
 # 1 MB data files hold three of these 1500-frame episodes; 0.02 MB meta/episodes files hold about four rows.
@@ -201,15 +201,6 @@ def test_a_dataset_with_full_staging_but_no_state_is_rebuilt(tmp_path):
 
 LEROBOT_SCRIPT = r'''
 import json, sys
-import torch
-try:  # torchvision from the registry lacks its C++ ops beside the CPU torch: register the op schemas first
-    torch._C._dispatch_find_schema_or_throw("torchvision::nms", "")
-except RuntimeError:
-    _lib = torch.library.Library("torchvision", "DEF")
-    _lib.define("nms(Tensor dets, Tensor scores, float iou_threshold) -> Tensor")
-    _lib.define("qnms(Tensor dets, Tensor scores, float iou_threshold) -> Tensor")
-import numpy as np
-from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 repo_id, root, out = sys.argv[1:4]
 ds = LeRobotDataset(repo_id, root=root)
@@ -228,20 +219,13 @@ print(json.dumps({"num_episodes": ds.num_episodes, "num_frames": ds.num_frames, 
 
 def test_lerobot_loads_a_dataset_of_several_data_and_episodes_files_bit_exact(tmp_path):
     """LeRobot 0.4.4 (its own venv) reads every frame of an appended dataset of 3 data and 3 meta/episodes files."""
-    from tests.dataset.test_lerobot import LEROBOT_PY, REPO_ID
+    from tests.dataset.test_lerobot import REPO_ID
 
-    if not LEROBOT_PY.exists():
-        pytest.skip("LeRobot 0.4.4 venv missing: run `make lerobot-env`")
     root = tmp_path / "ours"
     _write(root, 3)
     assert len(list((root / "data").rglob("*.parquet"))) >= 3
     assert len(list((root / "meta/episodes").rglob("*.parquet"))) >= 3
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("HF_", "PYTHON"))}
-    env.update(HF_HUB_OFFLINE="1", HF_DATASETS_OFFLINE="1", HF_HOME=str(tmp_path / "hf"),
-               HF_LEROBOT_HOME=str(tmp_path / "hf" / "lerobot"))
-    proc = subprocess.run([str(LEROBOT_PY), "-c", LEROBOT_SCRIPT, REPO_ID, str(root), str(tmp_path / "out.npz")],
-                          capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300)
-    assert proc.returncode == 0, proc.stderr[-4000:]
+    proc = run_lerobot(LEROBOT_SCRIPT, [REPO_ID, str(root), str(tmp_path / "out.npz")], tmp_path)
     summary = json.loads(proc.stdout.strip().splitlines()[-1])
     n = sum(LENGTHS)
     assert (summary["num_episodes"], summary["num_frames"], summary["len"]) == (len(LENGTHS), n, n)

@@ -8,8 +8,6 @@ dataset with LeRobot's own writer so the file schemas can be compared column by 
 from __future__ import annotations
 
 import json
-import os
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -20,23 +18,13 @@ import pytest
 from graspprim.dataset import FEATURES, DatasetWriter
 from graspprim.dataset.columns import array_from_column
 from graspprim.dataset.synthetic import synthetic_episode
-from tests.helpers import REPO
+from tests.helpers import run_lerobot
 
-LEROBOT_PY = REPO / ".venv-lerobot" / "bin" / "python"
 REPO_ID = "graspprim/sim"
 LENGTHS = (30, 2400, 2400, 2400, 60)  # the long ones force several data files and chunk folders
 
 SCRIPT = r'''
 import json, sys
-import torch
-try:  # torchvision from the registry lacks its C++ ops beside the CPU torch: register the op schemas first
-    torch._C._dispatch_find_schema_or_throw("torchvision::nms", "")
-except RuntimeError:
-    _lib = torch.library.Library("torchvision", "DEF")
-    _lib.define("nms(Tensor dets, Tensor scores, float iou_threshold) -> Tensor")
-    _lib.define("qnms(Tensor dets, Tensor scores, float iou_threshold) -> Tensor")
-import numpy as np
-from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 repo_id, root, out, ref_root = sys.argv[1:5]
 ds = LeRobotDataset(repo_id, root=root)
@@ -70,20 +58,13 @@ print(json.dumps({
 
 @pytest.fixture(scope="module")
 def loaded(tmp_path_factory):
-    if not LEROBOT_PY.exists():
-        pytest.skip("LeRobot 0.4.4 venv missing: run `make lerobot-env`")
     tmp = tmp_path_factory.mktemp("lerobot")
     root = tmp / "ours"
     writer = DatasetWriter(root, fps=100, repo_id=REPO_ID, chunk_size=1, data_files_size_in_mb=1)
     for i, n in enumerate(LENGTHS):
         writer.add_episode(synthetic_episode(i, n_frames=n))
     report = writer.consolidate()
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("HF_", "PYTHON"))}
-    env.update(HF_HUB_OFFLINE="1", HF_DATASETS_OFFLINE="1", HF_HOME=str(tmp / "hf"),
-               HF_LEROBOT_HOME=str(tmp / "hf" / "lerobot"))
-    proc = subprocess.run([str(LEROBOT_PY), "-c", SCRIPT, REPO_ID, str(root), str(tmp / "out.npz"), str(tmp / "ref")],
-                          capture_output=True, text=True, env=env, cwd=tmp, timeout=300)
-    assert proc.returncode == 0, proc.stderr[-4000:]
+    proc = run_lerobot(SCRIPT, [REPO_ID, str(root), str(tmp / "out.npz"), str(tmp / "ref")], tmp)
     summary = json.loads(proc.stdout.strip().splitlines()[-1])
     return root, report, summary, dict(np.load(tmp / "out.npz")), tmp / "ref"
 

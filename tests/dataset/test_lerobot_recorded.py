@@ -11,8 +11,6 @@ each with no flag beyond the paths.
 from __future__ import annotations
 
 import json
-import os
-import subprocess
 
 import numpy as np
 import pytest
@@ -22,22 +20,12 @@ from graspprim.cli import _register, app
 from graspprim.dataset import groups_view, load_frames
 from graspprim.dataset.schema import STATE_NAMES
 from graspprim.dataset.synthetic import synthetic_episode
-from tests.helpers import REPO
+from tests.helpers import run_lerobot
 
-LEROBOT_PY = REPO / ".venv-lerobot" / "bin" / "python"
 N_EPISODES, N_FRAMES = 14, 80  # enough executions reaching a hold for the report's 10 folds
 
 RECORD = r'''
 import sys
-import torch
-try:  # torchvision from the registry lacks its C++ ops beside the CPU torch: register the op schemas first
-    torch._C._dispatch_find_schema_or_throw("torchvision::nms", "")
-except RuntimeError:
-    _lib = torch.library.Library("torchvision", "DEF")
-    _lib.define("nms(Tensor dets, Tensor scores, float iou_threshold) -> Tensor")
-    _lib.define("qnms(Tensor dets, Tensor scores, float iou_threshold) -> Tensor")
-import numpy as np
-from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 def record(src, root, with_load):
     data = np.load(src)
@@ -82,18 +70,11 @@ def _source() -> dict[str, np.ndarray]:
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
-    if not LEROBOT_PY.exists():
-        pytest.skip("LeRobot 0.4.4 venv missing: run `make lerobot-env`")
     tmp = tmp_path_factory.mktemp("recorded")
     source = _source()
     np.savez(tmp / "source.npz", **source)
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("HF_", "PYTHON"))}
-    env.update(HF_HUB_OFFLINE="1", HF_DATASETS_OFFLINE="1", HF_HOME=str(tmp / "hf"),
-               HF_LEROBOT_HOME=str(tmp / "hf" / "lerobot"))
     roots = {"plain": tmp / "plain", "load": tmp / "load"}
-    proc = subprocess.run([str(LEROBOT_PY), "-c", RECORD, str(tmp / "source.npz"), str(roots["plain"]),
-                           str(roots["load"])], capture_output=True, text=True, env=env, cwd=tmp, timeout=300)
-    assert proc.returncode == 0, proc.stderr[-4000:]
+    run_lerobot(RECORD, [str(tmp / "source.npz"), str(roots["plain"]), str(roots["load"])], tmp)
     return roots, source, tmp
 
 

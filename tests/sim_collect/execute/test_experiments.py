@@ -47,7 +47,7 @@ def test_slip_is_a_lifted_drop():
 
 def test_slip_rate_is_counted_in_the_summary(catalog, monkeypatch):
     results = iter([_hold(OUTCOME_DROP, 0.09), _hold(OUTCOME_DROP, 0.002), _hold(OUTCOME_HOLD, 0.1, 0.001)])
-    monkeypatch.setattr(executor, "try_hold", lambda env, trial: next(results))
+    monkeypatch.setattr(executor, "try_hold", lambda env, trial, on_frame=None: next(results))
     summary = run_execution([find_object(catalog, "apple")], 3, 0, [NeverPolicy()], grasp="rule")
     p = summary["policies"]["never"]
     assert [t["outcome"] for t in summary["trials"]] == ["slip", "drop", "success"]
