@@ -113,6 +113,8 @@ class ModelSummary(BaseModel):
     history: int
     compiled: bool
     created_at: str | None
+    inputs: str | None = Field(None, description="Input set of a stop model: `paper` ({M, T, P, A}) or "
+                                                 "`paper+load` (also needs `load_nm` in every group).")
 
 
 class ModelList(BaseModel):

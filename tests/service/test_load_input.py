@@ -136,3 +136,9 @@ def test_the_temporal_load_model_runs_its_numpy_forward_pass(models_dir) -> None
     assert model.compiled is None
     tree = load_model("dt_load", models_dir / "dt_load")
     assert tree.compiled is not None and tree.compiled.inputs == "paper+load"
+
+
+def test_the_model_list_says_each_models_input_set(client) -> None:
+    listed = {m["name"]: m for m in client.get("/v1/models").json()["models"]}
+    assert {n: m["inputs"] for n, m in listed.items()} == {"dt_load": "paper+load", "lr_load": "paper+load",
+                                                            "gru_load": "paper+load", "dt_paper": "paper"}
