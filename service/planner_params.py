@@ -36,9 +36,12 @@ __all__ = ["SERVICE_LIMITS", "Check", "body_model", "read_checks"]
 #: (planner, field) -> (smallest, largest) value the service accepts, inside the dataclass's own range (None:
 #: the dataclass's bound). stability-ga: population x generations at most 500 x 500 = 250 000 objective
 #: evaluations, ~3 s here (the defaults, 60 x 100: 0.06 s); ellipse semi-axes of at least 0.1 mm.
+#: floating-visual: max_steps at most 2000 (45 s against 16 s at the default 400, load average ~8; at the
+#: dataclass's 100 000 a run took more than 120 s).
 SERVICE_LIMITS: dict[tuple[str, str], tuple[float | None, float | None]] = {
     ("stability-ga", "population"): (None, 500), ("stability-ga", "generations"): (None, 500),
-    ("stability-ga", "a"): (1e-4, None), ("stability-ga", "b"): (1e-4, None)}
+    ("stability-ga", "a"): (1e-4, None), ("stability-ga", "b"): (1e-4, None),
+    ("floating-visual", "max_steps"): (None, 2000)}
 _CHECKS = ("check_range", "check_int", "check_choice")
 _ARG_NAMES = {"check_range": ("name", "value", "low", "high"), "check_int": ("name", "value", "low", "high"),
               "check_choice": ("name", "value", "choices")}

@@ -163,15 +163,20 @@ class GraspResponse(BaseModel):
 
 
 class PlanResponse(BaseModel):
-    """The planner's grasp (``Grasp.to_json_dict()``): contacts, normals, hand pose, quality, extras."""
+    """The planner's grasp (``Grasp.to_json_dict()``): contacts, normals, hand pose, quality, extras; or, when
+    the planner finds no grasp for valid parameters, only ``planner`` and ``reason``."""
 
     model_config = ConfigDict(extra="allow", json_schema_extra={"examples": [
         {"planner": "flat-object", "contacts_world": [[-0.018, 0.0, 0.0015], [0.062, 0.0, -0.0015]],
          "normals_world": [[0.0, 0.0, -1.0], [-0.518, 0.0, 0.855]],
          "T_hand_to_world": [[1, 0, 0, 0.022], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]],
-         "quality": {}, "extra": {}}]})
+         "quality": {}, "extra": {}},
+        {"planner": "three-finger", "reason": "no stable grasp: the acceptable polygon is empty for all theta "
+                                              "(mu = 0.0)"}]})
 
     planner: str
+    reason: str | None = Field(None, description="Why the planner found no grasp for these (valid) parameters, "
+                                                 "e.g. no stable grasp exists at this friction; absent otherwise.")
 
 
 class PlannerList(BaseModel):

@@ -4,8 +4,9 @@ Each route's body is the planner's parameter dataclass as JSON (every field opti
 papers' settings), as a strict model whose ranges are the dataclass's own (:mod:`graspprim.service.planner_params`),
 so the schema shows them and a bad value is a 422 naming ``body.<name>`` before the planner runs. The dataclass
 still validates (cross-field rules such as ``phi_deg <= alpha_deg``) and raises ``PlannerParamsError`` naming the
-field, also a 422. Planners are CPU-bound (some take ~1 s) and run in a worker thread,
-at most ``planner_concurrency`` at a time.
+field, also a 422. A planner that finds no grasp for valid parameters (``PlannerError``: no stable grasp at
+this friction, a degenerate result) answers 200 with ``{"planner", "reason"}`` and no contacts. Planners are
+CPU-bound (some take ~1 s) and run in a worker thread, at most ``planner_concurrency`` at a time.
 """
 
 import dataclasses
@@ -36,8 +37,8 @@ def _run(entry: Any, params: dict[str, Any]) -> dict:
         msg = str(exc)
         field = next((n for n in sorted(names, key=len, reverse=True) if msg.startswith(n) or f" {n} " in msg), None)
         raise BadInputError(msg, f"body.{field}" if field else "body") from None
-    except PlannerError as exc:
-        raise BadInputError(str(exc), "body") from None
+    except PlannerError as exc:  # valid parameters, no grasp (e.g. no stable one at this friction): an answer
+        return {"planner": entry.name, "reason": str(exc)}
     except (ValueError, ArithmeticError, IndexError, RuntimeError) as exc:
         log.info("planner %s failed on %s: %s", entry.name, params, exc)
         raise BadInputError(f"planner {entry.name} failed on these parameters ({type(exc).__name__}: {exc})"[:500],

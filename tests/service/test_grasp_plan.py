@@ -115,3 +115,27 @@ def test_planner_bad_params(client, planner, body, field) -> None:
 def test_unknown_planner(client) -> None:
     r = client.post("/v1/plan/antipodal", json={})
     assert r.status_code == 404 and "flat-object" in r.json()["error"]
+
+
+def test_a_planner_without_a_grasp_answers_the_reason() -> None:
+    from graspprim.planners.errors import PlannerError, PlannerParamsError
+    from graspprim.planners.flat_object import FlatObjectParams
+    from graspprim.service.errors import BadInputError
+    from graspprim.service.routes.plan import _run
+    from graspprim.service.schemas import PlanResponse
+
+    class Entry:  # a planner that finds no grasp for valid parameters (as three-finger at mu = 0)
+        name, params_cls = "three-finger", FlatObjectParams
+
+        def __init__(self, exc: Exception) -> None:
+            self.exc = exc
+
+        def run(self, params):
+            raise self.exc
+
+    out = _run(Entry(PlannerError("no stable grasp: the acceptable polygon is empty")), {})
+    assert out == {"planner": "three-finger", "reason": "no stable grasp: the acceptable polygon is empty"}
+    assert PlanResponse.model_validate(out).reason == out["reason"]
+    with pytest.raises(BadInputError) as info:  # a parameter out of range stays a 422 naming it
+        _run(Entry(PlannerParamsError("height must lie in (0, 1], got 2")), {})
+    assert info.value.field == "body.height"
