@@ -29,6 +29,8 @@ from graspprim.service.group import GroupValues, encode_current
 
 __all__ = ["History", "LoadedModel", "load_model"]
 
+#: Features of a row that key a group: M one-hot, the 16 bits, A_bin (a ``paper+load`` row's load is not a key).
+_GROUP_KEY = 20
 #: Longest history kept per stream (a model needing more than this sees zero-padded older slots).
 MAX_HISTORY = 64
 
@@ -55,7 +57,10 @@ class History:
     A control loop sends its state every sampling moment, but a *group* (the training rows,
     :func:`graspprim.dataset.groups.groups_view`) is a run of moments whose discretised state does not change.
     So a message repeating the last group's state is the same group: it is not pushed again, and its lags are
-    the groups before it, exactly as in training.
+    the groups before it, exactly as in training. The state compared is the paper's ``{M, T, P, A_bin}`` (the
+    first :data:`_GROUP_KEY` features): the servo load of a ``paper+load`` row changes every moment, but a group
+    is keyed without it, and the entry kept for a group holds its first moment's load, as ``groups_view``
+    does.
     """
 
     __slots__ = ("groups",)
@@ -70,7 +75,7 @@ class History:
         slot = len(current) + 1
         groups = self.groups
         n = len(groups)
-        skip = 1 if n and groups[-1] == current else 0  # still inside the last group
+        skip = 1 if n and groups[-1][:_GROUP_KEY] == current[:_GROUP_KEY] else 0  # still inside the last group
         for j in range(1 + skip, k + 1 + skip):
             if j <= n:
                 row += groups[-j]
@@ -81,7 +86,7 @@ class History:
 
     def push(self, current: list[float]) -> None:
         """Record ``current`` as the newest group unless it continues the last one."""
-        if not self.groups or self.groups[-1] != current:
+        if not self.groups or self.groups[-1][:_GROUP_KEY] != current[:_GROUP_KEY]:
             self.groups.append(current)
 
 

@@ -142,3 +142,22 @@ def test_the_model_list_says_each_models_input_set(client) -> None:
     listed = {m["name"]: m for m in client.get("/v1/models").json()["models"]}
     assert {n: m["inputs"] for n, m in listed.items()} == {"dt_load": "paper+load", "lr_load": "paper+load",
                                                             "gru_load": "paper+load", "dt_paper": "paper"}
+
+
+def test_history_keys_groups_on_the_paper_state_not_the_load() -> None:
+    """Messages with the same {M, T, P, A_bin} are one group whatever the load reads (as groups_view keys them),
+    and the group keeps its first moment's load; a new switch starts a new group."""
+    from graspprim.service.group import encode_current
+    from graspprim.service.predictor import History
+
+    hist = History()
+    first = encode_current(2, (1, 0, 0, 0, 0, 0, 0, 0), (0,) * 8, 8, 0.31)
+    same_state = encode_current(2, (1, 0, 0, 0, 0, 0, 0, 0), (0,) * 8, 8, 0.47)
+    hist.push(first)
+    assert hist.row(same_state, 1)[21:] == [0.0] * 22  # lag 1 is not this group's own first moment
+    hist.push(same_state)
+    assert list(hist.groups) == [first]
+    nxt = encode_current(2, (1, 1, 0, 0, 0, 0, 0, 0), (0,) * 8, 8, 0.52)
+    assert hist.row(nxt, 1)[21:] == [*first, 1.0]
+    hist.push(nxt)
+    assert len(hist.groups) == 2
