@@ -72,6 +72,9 @@ def report(
         paths = write_report(result, out, runtime_s=time.perf_counter() - start)
     console.print(f"wrote {paths['html']} and {paths['metrics']} ({len(paths) - 2} PNGs) "
                   f"in {time.perf_counter() - start:.0f} s")
+    if "leave_objects_out" not in result.metrics["config"]["splits"]:
+        console.print("note: leave-objects-out skipped: the data holds a single object (name it per execution, e.g. "
+                      "an object column in the CSV or the task 'grasp <object> ...', to measure generalisation)")
     for inputs_name in result.inputs:
         table = result.metrics["by_inputs"][inputs_name]["models"]
         ceiling = result.metrics["by_inputs"][inputs_name]["ceiling"]["at_recall"][0]

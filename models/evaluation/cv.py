@@ -145,8 +145,10 @@ def n_datasets(groups: pd.DataFrame) -> int:
 
 
 def splits_for(groups: pd.DataFrame) -> tuple[str, ...]:
-    """The report's splits for a table: :data:`SPLIT_NAMES`, plus :data:`DATASET_SPLIT` with >= 2 datasets."""
-    return SPLIT_NAMES + ((DATASET_SPLIT,) if n_datasets(groups) >= 2 else ())
+    """The report's splits for a table: :data:`SPLIT_NAMES` (leave-objects-out only with >= 2 objects, e.g. not for
+    a real hand's recording of one object), plus :data:`DATASET_SPLIT` with >= 2 datasets."""
+    splits = tuple(s for s in SPLIT_NAMES if s != "leave_objects_out" or groups["object"].nunique() >= 2)
+    return splits + ((DATASET_SPLIT,) if n_datasets(groups) >= 2 else ())
 
 
 def dataset_folds(groups: pd.DataFrame) -> list[Fold]:

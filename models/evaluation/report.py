@@ -182,7 +182,7 @@ def planned_steps(config: ReportConfig, groups: pd.DataFrame) -> int:
     """Number of ``progress`` calls :func:`build_report` makes (folds of every split and input set, twice with
     the hold-ability policy, + learning-curve fits of the first input set)."""
     n_objects = int(groups["object"].nunique()) if "object" in groups else 0
-    n_folds = config.folds + min(config.object_folds, max(n_objects, 2))
+    n_folds = config.folds + (min(config.object_folds, n_objects) if n_objects >= 2 else 0)
     if n_datasets(groups) >= 2:
         n_folds += n_datasets(groups)
     per_model = n_folds * (2 if config.hold_policy else 1) * len(config.inputs_for(groups))
@@ -391,7 +391,7 @@ def build_report(groups: pd.DataFrame, config: ReportConfig | None = None,
                     "n_objects": int(groups["object"].nunique()), "n_positive": int(y.sum()),
                     "episodes_without_positive": int((groups.groupby("episode_index")["stop"].max() == 0).sum())},
         "config": {"models": list(config.models), "seed": config.seed, "folds": config.folds,
-                   "object_folds": len(folds["leave_objects_out"]), "history": config.history,
+                   "object_folds": len(folds.get("leave_objects_out", [])), "history": config.history,
                    "temporal_epochs": config.temporal_epochs, "tune_models": list(config.tune_models),
                    "inner_folds": config.inner_folds, "hold_policy": config.hold_policy,
                    "tau_grid": list(config.tau_grid), "inputs": list(sets), "splits": list(splits)},

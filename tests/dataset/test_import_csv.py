@@ -185,3 +185,20 @@ def test_one_record_per_execution_passes_the_writers_checks():
     assert cols["observation.angle_bin"][:, 0].tolist() == [0, 35] and cols["label.outcome"][:, 0].tolist() == [0, 1]
     assert meta["primitive"] == "wrapping" and meta["source"] == {"csv": "hand.csv", "episode": "x", "lines": [2, 3]}
     assert synthetic_episode(0).frames.keys() == record.frames.keys()
+
+
+def test_a_single_object_csv_reports_with_no_flag_beyond_the_path(groups, tmp_path):
+    """Without an object column every execution is one object: the report skips leave-objects-out and says so."""
+    from graspprim.cli import _register
+    from graspprim.cli import app as main_app
+
+    csv_path = _write_csv(tmp_path / "hand.csv", groups, episode=False)
+    assert CliRunner().invoke(app, ["import-csv", str(csv_path), "--out", str(tmp_path / "ds")]).exit_code == 0
+    if not main_app.registered_commands:
+        _register()
+    result = CliRunner().invoke(main_app, ["report", str(tmp_path / "ds"), "--out", str(tmp_path / "r"),
+                                           "--models", "dt", "--folds", "3"])
+    assert result.exit_code == 0, (result.output, result.exception)
+    assert "leave-objects-out skipped" in result.output
+    metrics = json.loads((tmp_path / "r" / "metrics.json").read_text())
+    assert metrics["config"]["splits"] == ["grouped_kfold"]
