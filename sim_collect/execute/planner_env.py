@@ -30,7 +30,7 @@ from graspprim.sim_collect.execute.planner_gripper import (
 from graspprim.sim_collect.hand.config import HandConfig
 from graspprim.sim_collect.world.catalog import ObjectSpec
 from graspprim.sim_collect.world.probes import ContactProbe
-from graspprim.sim_collect.world.scene import CUP_FLEX, OBJECT_BODY, SceneOptions
+from graspprim.sim_collect.world.scene import SceneOptions
 
 __all__ = ["FingertipGraspEnv", "FingertipProbe"]
 
@@ -52,14 +52,7 @@ class FingertipProbe(ContactProbe):
         self.model, self.data = model, data
         self.tip_body_ids = np.array([model.body(finger_body(i)).id for i in range(n_fingers)])
         self.hand_body_id = model.body(HAND_BODY).id
-        self.soft = model.nflex > 0
-        if self.soft:
-            self.flex_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, CUP_FLEX)
-            adr, num = model.flex_vertadr[self.flex_id], model.flex_vertnum[self.flex_id]
-            self.vert_slice = slice(adr, adr + num)
-            self.rim_vert_ids = self._rim_vertices()
-        else:
-            self.object_body_id = model.body(OBJECT_BODY).id
+        self._object_tables()
         first = model.sensor_adr[model.sensor("contact_0").id]  # (found, fx, fy, fz) per fingertip, contiguous
         self.tip_block = slice(first, first + 4 * n_fingers)
         self.n_fingers = n_fingers

@@ -40,6 +40,14 @@ class ContactProbe:
         self.pad_geom_list = self.pad_geom_ids.tolist()
         self.tip_body_ids = np.array([model.body("left_tip").id, model.body("right_tip").id])
         self.hand_body_id = model.body("hand").id
+        self._object_tables()
+        self.seals = SuctionSeals(model, data, self.pad_geom_list, self.pad_sign_list,
+                                  None if self.soft else self.object_body_id,
+                                  self.flex_id if self.soft else None, seal)
+
+    def _object_tables(self) -> None:
+        """Ids of the object: the rigid body, or the soft cup's flex with its vertices and rim ring."""
+        model = self.model
         self.soft = model.nflex > 0
         if self.soft:
             self.flex_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, CUP_FLEX)
@@ -48,9 +56,6 @@ class ContactProbe:
             self.rim_vert_ids = self._rim_vertices()
         else:
             self.object_body_id = model.body(OBJECT_BODY).id
-        self.seals = SuctionSeals(model, data, self.pad_geom_list, self.pad_sign_list,
-                                  None if self.soft else self.object_body_id,
-                                  self.flex_id if self.soft else None, seal)
 
     def _rim_vertices(self) -> np.ndarray:
         """Indices of the cup's top ring (highest z, on the outer radius) in the rest pose."""
