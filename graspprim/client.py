@@ -127,17 +127,21 @@ def _bits(name: str, value: int | Sequence[int]) -> list[int]:
 
 
 def encode_group(mode: int | str, tactile: int | Sequence[int], pressure: int | Sequence[int], angle_deg: float,
-                 seq: Any) -> str:
-    """The JSON text of one stream message."""
-    return json.dumps({"mode": mode, "tactile": _bits("tactile", tactile), "pressure": _bits("pressure", pressure),
-                       "angle_deg": float(angle_deg), "seq": seq})
+                 load_nm: float | None = None, *, seq: Any) -> str:
+    """The JSON text of one stream message (``load_nm``, the servo load in N·m, only when given)."""
+    message = {"mode": mode, "tactile": _bits("tactile", tactile), "pressure": _bits("pressure", pressure),
+               "angle_deg": float(angle_deg), "seq": seq}
+    if load_nm is not None:
+        message["load_nm"] = float(load_nm)
+    return json.dumps(message)
 
 
-def _group_args(group: dict[str, Any]) -> tuple[Any, Any, Any, Any]:
+def _group_args(group: dict[str, Any]) -> tuple[Any, Any, Any, Any, Any]:
     missing = [k for k in ("mode", "tactile", "pressure", "angle_deg") if k not in group]
     if missing:
-        raise ValueError(f"group lacks {missing}; expected mode, tactile, pressure, angle_deg")
-    return group["mode"], group["tactile"], group["pressure"], group["angle_deg"]
+        raise ValueError(f"group lacks {missing}; expected mode, tactile, pressure, angle_deg (and load_nm for a "
+                         "paper+load model)")
+    return group["mode"], group["tactile"], group["pressure"], group["angle_deg"], group.get("load_nm")
 
 
 def _parse(text: str | bytes) -> dict[str, Any]:
@@ -159,7 +163,7 @@ class _Execution:
         self.seq = 0
         self.sent: deque[str] = deque(maxlen=_REPLAY_LIMIT)
 
-    def message(self, group: tuple[Any, Any, Any, Any]) -> tuple[str, int]:
+    def message(self, group: tuple[Any, Any, Any, Any, Any]) -> tuple[str, int]:
         self.seq += 1
         return encode_group(*group, seq=self.seq), self.seq
 
@@ -307,9 +311,10 @@ class StopStreamClient:
         return decisions
 
     def decide(self, mode: int | str, tactile: int | Sequence[int], pressure: int | Sequence[int],
-               angle_deg: float) -> Decision:
+               angle_deg: float, load_nm: float | None = None) -> Decision:
         """The stop decision for one group (mode 1 fingertip / 2 palm / 3 wrapping or its name; 8 tactile and
-        8 pressure bits, as lists or int masks with bit i = switch i; the motor angle in degrees).
+        8 pressure bits, as lists or int masks with bit i = switch i; the motor angle in degrees; the servo load
+        in N·m, which a ``paper+load`` model needs and a ``paper`` model ignores).
 
         Raises:
             GroupRejectedError: the server refused the group (message and field from the server).
@@ -317,7 +322,7 @@ class StopStreamClient:
             StreamUnavailableError: no connection within the backoff's attempts.
             ClientError: no reply within ``timeout_s``.
         """
-        text, _ = self._execution.message((mode, tactile, pressure, angle_deg))
+        text, _ = self._execution.message((mode, tactile, pressure, angle_deg, load_nm))
         return self._results([text], self._roundtrip([text]))[0]
 
     def decide_many(self, groups: Iterable[dict[str, Any]]) -> list[Decision]:
@@ -451,9 +456,9 @@ class AsyncStopStreamClient:
         return decisions
 
     async def decide(self, mode: int | str, tactile: int | Sequence[int], pressure: int | Sequence[int],
-                     angle_deg: float) -> Decision:
+                     angle_deg: float, load_nm: float | None = None) -> Decision:
         """As :meth:`StopStreamClient.decide`."""
-        text, _ = self._execution.message((mode, tactile, pressure, angle_deg))
+        text, _ = self._execution.message((mode, tactile, pressure, angle_deg, load_nm))
         return (await self._results([text], await self._roundtrip([text])))[0]
 
     async def decide_many(self, groups: Iterable[dict[str, Any]]) -> list[Decision]:

@@ -135,6 +135,10 @@ def test_masks_urls_and_settings() -> None:
 
     assert encode_group(1, 0b101, [1, 0, 1, 0, 0, 0, 0, 0], 5, seq=3) == encode_group(1, [1, 0, 1, 0, 0, 0, 0, 0],
                                                                                        5, 5.0, seq=3)
+    import json
+
+    assert "load_nm" not in json.loads(encode_group(1, 0, 0, 5.0, seq=1))  # a paper model's group
+    assert json.loads(encode_group(1, 0, 0, 5.0, 0.42, seq=1))["load_nm"] == 0.42  # the servo load, N·m
     assert stream_url("http://robot:8000", "dt") == "ws://robot:8000/v1/stop/stream?model=dt"
     assert stream_url("wss://cell/v1/stop/stream") == "wss://cell/v1/stop/stream"
     with pytest.raises(ValueError, match="Backoff.attempts"):

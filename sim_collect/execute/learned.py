@@ -52,7 +52,8 @@ class ModelPolicy(Policy):
 
 
 class ServicePolicy(Policy):
-    """Stop decisions from a running service's WebSocket ``/v1/stop/stream`` (one connection per trial).
+    """Stop decisions from a running service's WebSocket ``/v1/stop/stream``, through :mod:`graspprim.client`
+    (one connection per trial, so the server keeps the trial's history; reconnects with backoff and replays it).
 
     Args:
         url: the service's base URL (``http://host:port`` or ``ws://host:port``).
@@ -62,50 +63,39 @@ class ServicePolicy(Policy):
     """
 
     def __init__(self, url: str, model: str, api_key: str | None = None, timeout_s: float = 10.0) -> None:
-        base = str(url).rstrip("/")
-        if base.startswith("http://") or base.startswith("https://"):
-            base = "ws" + base[len("http"):]
-        elif not base.startswith(("ws://", "wss://")):
-            base = "ws://" + base
-        self.url = f"{base}/v1/stop/stream?model={model}"
+        from graspprim.client import Backoff, StopStreamClient
+
+        try:
+            self._client = StopStreamClient(url, model=model, timeout_s=timeout_s, api_key=api_key,
+                                            backoff=Backoff(attempts=3))
+        except ValueError as exc:
+            raise ConfigError(f"service:{model}: {exc}") from exc
+        self.url = self._client.url
         self.name = f"service:{model}"
-        self.api_key = api_key
-        self.timeout_s = timeout_s
-        self._ws = None
-        self._cm = None
-        self._seq = 0
         self.version: str | None = None
 
     def reset(self, context: TrialContext | None = None) -> None:
-        from websockets.sync.client import connect
+        from graspprim.client import ClientError
 
-        self.close()
-        headers = {"X-API-Key": self.api_key} if self.api_key else None
+        self._client.reset()
         try:
-            self._cm = connect(self.url, additional_headers=headers, open_timeout=self.timeout_s)
-            self._ws = self._cm.__enter__()  # the connection lives for one trial; close() exits it
-        except Exception as exc:  # noqa: BLE001 - connection refused, handshake rejected (401, 404...)
+            self._client.connect()  # open now: a wrong URL, key or model fails before the first frame
+        except ClientError as exc:
             raise ConfigError(f"{self.name}: cannot open {self.url}: {exc}") from exc
-        self._seq = 0
 
     def decide(self, obs: Observation) -> bool:
-        import json
+        from graspprim.client import ClientError
 
-        self._seq += 1
-        message = {"mode": int(obs.M), "tactile": [int(v) for v in obs.T], "pressure": [int(v) for v in obs.P],
-                   "angle_deg": float(min(180.0, max(0.0, obs.A_deg))), "load_nm": float(obs.L_nm),
-                   "seq": self._seq}
-        self._ws.send(json.dumps(message))
-        reply = json.loads(self._ws.recv(timeout=self.timeout_s))
-        if "error" in reply:
-            raise ConfigError(f"{self.name}: the service refused a group: {reply['error']}")
-        self.version = reply.get("version")
-        return bool(reply["stop"])
+        try:
+            decision = self._client.decide(int(obs.M), [int(v) for v in obs.T], [int(v) for v in obs.P],
+                                           float(min(180.0, max(0.0, obs.A_deg))), load_nm=float(obs.L_nm))
+        except ClientError as exc:
+            raise ConfigError(f"{self.name}: the service refused a group: {exc}") from exc
+        self.version = decision.version
+        return decision.stop
 
     def close(self) -> None:
-        if self._ws is not None:
-            cm, self._cm, self._ws = self._cm, None, None
-            cm.__exit__(None, None, None)
+        self._client.reset()
 
     def describe(self) -> dict[str, Any]:
         return {"kind": "service", "url": self.url, "version": self.version}
