@@ -18,7 +18,7 @@ def grasp(
     no_suction: bool = typer.Option(False, "--no-suction", help="Switch the vacuum pump off."),
     png: Path = typer.Option(None, help="Write a rendered picture of the final state here."),
 ) -> None:
-    """Run one grasp execution: approach, close to --stop-deg, lift 10 cm, hold 1 s, and score it."""
+    """Run one grasp execution: approach, close to --stop-deg, lift 10 cm, hold 2 s, and score it."""
     from graspprim.sim_collect.collect.holding import try_hold
     from graspprim.sim_collect.world.catalog import find_object, load_catalog
     from graspprim.sim_collect.world.env import GraspEnv
