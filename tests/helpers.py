@@ -108,3 +108,24 @@ def _synthetic_load(df: pd.DataFrame, seed: int) -> np.ndarray:
     since = pd.Series(since).groupby(df["episode_index"].to_numpy()).cumsum().to_numpy()
     load = 0.2 + 0.06 * touching + 0.12 * np.maximum(since - 1, 0) + 0.5 * (df["outcome"] == 2).to_numpy()
     return np.round(load + rng.normal(0.0, 0.02, len(df)), 4).astype(np.float64)
+
+
+def write_episodes(root: Path, lengths, every: int | None = 0, fps: int = 100, **writer_kw):
+    """Stage synthetic episodes of ``lengths`` frames through the real writer, consolidating after every ``every``
+    of them (0 / ``None``: only at the end); returns the writer."""
+    from graspprim.dataset import DatasetWriter
+    from graspprim.dataset.synthetic import synthetic_episode
+
+    writer = DatasetWriter(root, fps=fps, **writer_kw)
+    for i, n in enumerate(lengths):
+        writer.add_episode(synthetic_episode(i, n_frames=n))
+        if every and (i + 1) % every == 0:
+            writer.consolidate()
+    writer.consolidate()
+    return writer
+
+
+def consolidated_bytes(root: Path) -> dict[str, bytes]:
+    """Every consolidated file of a dataset (``data/``, ``meta/``) by relative path: what must be byte-identical."""
+    files = sorted(p for d in ("data", "meta") for p in (root / d).rglob("*") if p.is_file())
+    return {str(p.relative_to(root)): p.read_bytes() for p in files}

@@ -20,7 +20,8 @@ from graspprim.dataset.staging import write_staged
 from graspprim.dataset.stats import QUANTILES, feature_stats
 from graspprim.dataset.synthetic import synthetic_episode
 from graspprim.dataset.validation import check_episode_record
-from tests.helpers import run_lerobot
+from tests.helpers import consolidated_bytes as _consolidated_bytes
+from tests.helpers import run_lerobot, write_episodes
 
 FPS = 100
 # 1 MB data files hold three of these 1500-frame episodes; 0.02 MB meta/episodes files hold about four rows.
@@ -44,18 +45,7 @@ def straight_bytes(tmp_path_factory) -> dict[str, bytes]:
 
 def _write(root: Path, every: int | None, lengths=LENGTHS, **kw) -> DatasetWriter:
     """Stage ``lengths`` episodes, consolidating after every ``every`` of them (``None``: only at the end)."""
-    writer = DatasetWriter(root, fps=FPS, **{**SMALL, **kw})
-    for i, n in enumerate(lengths):
-        writer.add_episode(synthetic_episode(i, n_frames=n))
-        if every and (i + 1) % every == 0:
-            writer.consolidate()
-    writer.consolidate()
-    return writer
-
-
-def _consolidated_bytes(root: Path) -> dict[str, bytes]:
-    files = sorted(p for d in ("data", "meta") for p in (root / d).rglob("*") if p.is_file())
-    return {str(p.relative_to(root)): p.read_bytes() for p in files}
+    return write_episodes(root, lengths, every, fps=FPS, **{**SMALL, **kw})
 
 
 def _all_frames(root: Path) -> pa.Table:

@@ -26,23 +26,14 @@ from graspprim.dataset import (
 )
 from graspprim.dataset.schema import flat_columns
 from graspprim.dataset.synthetic import synthetic_episode
+from tests.helpers import consolidated_bytes as _consolidated_bytes
+from tests.helpers import write_episodes
 
 FPS = 100
 
 
 def _write(root: Path, n: int, every: int = 0, **kw) -> DatasetWriter:
-    writer = DatasetWriter(root, fps=FPS, **kw)
-    for i in range(n):
-        writer.add_episode(synthetic_episode(i, n_frames=40 + 7 * i))
-        if every and (i + 1) % every == 0:
-            writer.consolidate()
-    writer.consolidate()
-    return writer
-
-
-def _consolidated_bytes(root: Path) -> dict[str, bytes]:
-    files = sorted(p for d in ("data", "meta") for p in (root / d).rglob("*") if p.is_file())
-    return {str(p.relative_to(root)): p.read_bytes() for p in files}
+    return write_episodes(root, [40 + 7 * i for i in range(n)], every, fps=FPS, **kw)
 
 
 def test_round_trip_is_exact(tmp_path):
