@@ -129,3 +129,20 @@ def consolidated_bytes(root: Path) -> dict[str, bytes]:
     """Every consolidated file of a dataset (``data/``, ``meta/``) by relative path: what must be byte-identical."""
     files = sorted(p for d in ("data", "meta") for p in (root / d).rglob("*") if p.is_file())
     return {str(p.relative_to(root)): p.read_bytes() for p in files}
+
+
+def die_at_rename(monkeypatch, fail_at: int):
+    """Kill the writer at its ``fail_at``-th atomic rename (``KeyboardInterrupt`` there, as a SIGKILL would stop
+    it); returns the real ``os.replace`` (to restore) and the list of destinations renamed so far."""
+    import graspprim.dataset.atomic as atomic
+
+    real, calls = os.replace, []
+
+    def dying_replace(src, dst):
+        calls.append(dst)
+        if len(calls) == fail_at:
+            raise KeyboardInterrupt("killed")
+        real(src, dst)
+
+    monkeypatch.setattr(atomic.os, "replace", dying_replace)
+    return real, calls

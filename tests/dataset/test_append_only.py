@@ -5,7 +5,6 @@ dataset spanning several data files and several ``meta/episodes`` files bit-exac
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +20,7 @@ from graspprim.dataset.stats import QUANTILES, feature_stats
 from graspprim.dataset.synthetic import synthetic_episode
 from graspprim.dataset.validation import check_episode_record
 from tests.helpers import consolidated_bytes as _consolidated_bytes
-from tests.helpers import run_lerobot, write_episodes
+from tests.helpers import die_at_rename, run_lerobot, write_episodes
 
 FPS = 100
 # 1 MB data files hold three of these 1500-frame episodes; 0.02 MB meta/episodes files hold about four rows.
@@ -128,15 +127,7 @@ def test_a_kill_at_any_rename_leaves_a_loadable_dataset_and_resumes_byte_identic
     writer.consolidate()
     for i, n in enumerate(LENGTHS[4:], start=4):
         writer.add_episode(synthetic_episode(i, n_frames=n))
-    real, calls = os.replace, []
-
-    def dying_replace(src, dst):
-        calls.append(dst)
-        if len(calls) == fail_at:
-            raise KeyboardInterrupt("killed")
-        real(src, dst)
-
-    monkeypatch.setattr(atomic.os, "replace", dying_replace)
+    real, calls = die_at_rename(monkeypatch, fail_at)
     try:
         writer.consolidate()
         finished = True

@@ -27,7 +27,7 @@ from graspprim.dataset import (
 from graspprim.dataset.schema import flat_columns
 from graspprim.dataset.synthetic import synthetic_episode
 from tests.helpers import consolidated_bytes as _consolidated_bytes
-from tests.helpers import write_episodes
+from tests.helpers import die_at_rename, write_episodes
 
 FPS = 100
 
@@ -152,15 +152,7 @@ def test_kill_inside_consolidate_keeps_last_state(tmp_path, monkeypatch, fail_at
     before = load_frames(tmp_path)
     for i in (3, 4):
         writer.add_episode(synthetic_episode(i, n_frames=40 + 7 * i))
-    real, calls = os.replace, []
-
-    def dying_replace(src, dst):
-        calls.append(dst)
-        if len(calls) == fail_at:
-            raise KeyboardInterrupt("killed")
-        real(src, dst)
-
-    monkeypatch.setattr(atomic.os, "replace", dying_replace)
+    real, calls = die_at_rename(monkeypatch, fail_at)
     with pytest.raises(KeyboardInterrupt):
         writer.consolidate()
     monkeypatch.setattr(atomic.os, "replace", real)
