@@ -50,8 +50,11 @@ def collect(
     address: str = typer.Option(None, "--address", help="Ray cluster address; default starts one on loopback."),
     resume: bool = typer.Option(False, "--resume", help="Continue an interrupted collection in --out."),
     fps: int = typer.Option(100, "--fps", help="Rate of the data groups (Hz); divides the 500 Hz physics."),
-    primitive_mix: str = typer.Option("rule", "--primitive-mix",
-                                      help="rule: the paper's width/thickness rule; all: every primitive."),
+    primitive_mix: str = typer.Option("view", "--primitive-mix",
+                                      help="view: the primitive the episode's own depth view chooses (what "
+                                           "`graspprim execute --grasp view` runs); rule: the paper's width/"
+                                           "thickness rule on the catalog sizes; all: every primitive in turn "
+                                           "(for the primitive chooser)."),
     log_every: float = typer.Option(5.0, "--log-every", min=0.1,
                                     help="When stderr is not a terminal (a log file, CI), print a plain progress "
                                          "line every this many seconds instead of the live bar."),

@@ -27,7 +27,12 @@ from graspprim.sim_collect.world.env import GraspEnv, Observation, Privileged, R
 from graspprim.sim_collect.world.primitives import PRIMITIVES
 from graspprim.sim_collect.world.scene import FIXTURE_GEOM_GROUP
 
-PRIMITIVE_MIXES = ("rule", "all")
+#: How an episode's primitive is chosen: ``view`` (the default) the primitive its own depth view's best grasp
+#: candidate gets -- what ``graspprim execute --grasp view`` executes, so the stop models are trained on the
+#: primitives they are run with (the rule's when the view has no candidate); ``rule`` the paper's width/thickness
+#: rule on the catalog geometry; ``all`` each primitive in turn (labels for the primitive chooser).
+PRIMITIVE_MIXES = ("view", "rule", "all")
+DEFAULT_PRIMITIVE_MIX = "view"
 
 
 @dataclass(frozen=True)
@@ -37,14 +42,16 @@ class EpisodePlan:
     Attributes:
         index: episode index in the dataset (0-based, dense).
         object_name: catalog object.
-        primitive: grasp primitive to execute.
+        primitive: grasp primitive to execute (with ``from_view``, the rule's, until the view has chosen).
         seed: the collection's seed (the draw uses ``SeedSequence([seed, index])``).
+        from_view: execute the primitive of the episode's own depth view instead (mix ``view``).
     """
 
     index: int
     object_name: str
     primitive: str
     seed: int
+    from_view: bool = False
 
     @property
     def task(self) -> str:
@@ -52,19 +59,19 @@ class EpisodePlan:
         return f"grasp {self.object_name} with {self.primitive}"
 
 
-def plan_episodes(objects: list[ObjectSpec], n_episodes: int, seed: int, mix: str = "rule",
+def plan_episodes(objects: list[ObjectSpec], n_episodes: int, seed: int, mix: str = DEFAULT_PRIMITIVE_MIX,
                   hand: HandConfig | None = None) -> list[EpisodePlan]:
-    """Cycle through the catalog: each object with its rule primitive (``rule``) or with each
-    primitive in turn (``all``, for primitive-choice labels)."""
+    """Cycle through the catalog: each object with its view's primitive (``view``, chosen when the episode
+    runs), its rule primitive (``rule``) or each primitive in turn (``all``, for primitive-choice labels)."""
     if mix not in PRIMITIVE_MIXES:
         raise ConfigError(f"primitive_mix must be one of {list(PRIMITIVE_MIXES)}, got {mix!r}")
     if n_episodes < 1:
         raise ConfigError(f"episodes must be >= 1, got {n_episodes}")
-    if mix == "rule":
-        cycle = [(o.name, rule_primitive(o, hand)) for o in objects]
-    else:
+    if mix == "all":
         cycle = [(o.name, p) for o in objects for p in PRIMITIVES]
-    return [EpisodePlan(i, *cycle[i % len(cycle)], seed) for i in range(n_episodes)]
+    else:
+        cycle = [(o.name, rule_primitive(o, hand)) for o in objects]
+    return [EpisodePlan(i, *cycle[i % len(cycle)], seed, from_view=mix == "view") for i in range(n_episodes)]
 
 
 @dataclass
@@ -114,13 +121,14 @@ def _frame_columns(obs: list[Observation], truth: list[Privileged], labels: Fram
 CAMERA = DepthCameraConfig(geomgroup=tuple(0 if g in (HAND_GEOM_GROUP, FIXTURE_GEOM_GROUP) else 1 for g in range(6)))
 
 
-def view_geometry(env: GraspEnv, rng: np.random.Generator) -> dict[str, float]:
-    """Grasp-selection features of the best candidate in a simulated depth view of the object.
+def view_geometry(env: GraspEnv, rng: np.random.Generator) -> tuple[dict[str, float], str | None]:
+    """Grasp-selection features and primitive of the best candidate in a simulated depth view of the object.
 
-    Returns the paper's descriptors (width, thickness, smoothness s, curvature c, relative
-    position h) of the top-ranked candidate and the object's height from its bounding box, in SI
-    units. Values the view cannot give (no candidate, or a non-finite descriptor) are left out,
-    which the dataset stores as missing.
+    Returns:
+        ``(geometry, primitive)``: the paper's descriptors (width, thickness, smoothness s, curvature c,
+        relative position h) of the top-ranked candidate and the object's height from its bounding box, in SI
+        units -- values the view cannot give (no candidate, or a non-finite descriptor) are left out, which
+        the dataset stores as missing -- and the candidate's primitive (``None`` without a candidate).
     """
     from graspprim.features.errors import FeaturesError
     from graspprim.features.selection import select_grasps
@@ -132,11 +140,12 @@ def view_geometry(env: GraspEnv, rng: np.random.Generator) -> dict[str, float]:
         result = None
     best = result.best if result is not None else None
     if best is None:
-        return {}
+        return {}, None
     values = {"width": best.width, "thickness": best.thickness, "smoothness": best.smoothness,
               "curvature": best.curvature, "relative_position": best.relative_position,
               "height": float(result.frame.extents[2])}
-    return {k: float(v) for k, v in values.items() if k in GEOMETRY_KEYS and math.isfinite(v)}
+    geometry = {k: float(v) for k, v in values.items() if k in GEOMETRY_KEYS and math.isfinite(v)}
+    return geometry, best.primitive
 
 
 def run_episode(plan: EpisodePlan, spec: ObjectSpec, hand: HandConfig | None = None, fps: float = 100.0,
@@ -154,7 +163,13 @@ def run_episode(plan: EpisodePlan, spec: ObjectSpec, hand: HandConfig | None = N
     rng = np.random.default_rng(np.random.SeedSequence([plan.seed, plan.index]))
     draw = Randomization.draw(rng)
     env = GraspEnv(spec, plan.primitive, hand=hand, randomization=draw, frame_rate_hz=fps)
-    geometry = view_geometry(env, rng)
+    geometry, view_primitive = view_geometry(env, rng)
+    if plan.from_view and view_primitive is not None and view_primitive != plan.primitive:
+        # The camera sees the object alone, so the view does not depend on the primitive the env was built for;
+        # rebuild with the view's primitive, same draw (the object stands exactly where the view saw it).
+        env = GraspEnv(spec, view_primitive, hand=hand, randomization=draw, frame_rate_hz=fps)
+    if plan.from_view:
+        plan = dataclasses.replace(plan, primitive=view_primitive or plan.primitive)
     obs = [env.reset()]
     truth = [env.privileged()]
     snaps = [env.save_state()]

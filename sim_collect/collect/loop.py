@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from graspprim.dataset.schema import EpisodeRecord
-from graspprim.sim_collect.collect.episode import EpisodePlan, EpisodeResult, plan_episodes, run_episode
+from graspprim.sim_collect.collect.episode import DEFAULT_PRIMITIVE_MIX, EpisodePlan, EpisodeResult, plan_episodes, run_episode
 from graspprim.sim_collect.errors import ConfigError
 from graspprim.sim_collect.world.catalog import ObjectSpec, find_object, load_catalog
 
@@ -43,7 +43,9 @@ class CollectConfig:
         address: Ray cluster address (``None`` starts a local cluster on loopback).
         resume: continue an interrupted run in ``out``.
         fps: frame rate of the data groups (Hz).
-        primitive_mix: ``rule`` (the paper's width/thickness rule) or ``all`` (every primitive).
+        primitive_mix: ``view`` (each episode's own depth view chooses, as the executor does), ``rule`` (the
+            paper's width/thickness rule) or ``all`` (every primitive); see
+            :data:`~graspprim.sim_collect.collect.episode.PRIMITIVE_MIXES`.
         consolidate_every: append staged episodes to the LeRobot files after this many new episodes (when they
             are at least :data:`CONSOLIDATE_MIN_GROWTH` of the open data file; the last append is unconditional).
     """
@@ -57,7 +59,7 @@ class CollectConfig:
     address: str | None = None
     resume: bool = False
     fps: int = 100
-    primitive_mix: str = "rule"
+    primitive_mix: str = DEFAULT_PRIMITIVE_MIX
     consolidate_every: int = 25
 
     def __post_init__(self) -> None:

@@ -1,6 +1,8 @@
-"""The oracle's search over angle bins agrees with the full per-frame sweep."""
+"""The oracle's search over angle bins agrees with the full per-frame sweep; the plans say what each episode runs."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -41,10 +43,24 @@ def test_stop_marks_the_first_hold_and_nothing_before_contact(catalog):
 
 
 def test_plans_cycle_the_catalog_with_the_rule_or_every_primitive(catalog):
-    rule = plan_episodes(catalog, 2 * len(catalog), seed=0)
+    rule = plan_episodes(catalog, 2 * len(catalog), seed=0, mix="rule")
     assert [p.object_name for p in rule[: len(catalog)]] == [o.name for o in catalog]
     assert rule[len(catalog)].object_name == catalog[0].name
     assert {p.primitive for p in rule if p.object_name == "pen"} == {"fingertip"}
     assert {p.primitive for p in rule if p.object_name == "paper_cup_70"} == {"wrapping"}
     every = plan_episodes(catalog, 6, seed=0, mix="all")
     assert [p.primitive for p in every[:3]] == ["fingertip", "palm", "wrapping"]
+
+
+def test_view_mix_executes_the_primitive_the_episode_view_chooses(catalog):
+    """The default mix runs what ``execute --grasp view`` would: a phone's top view is wider than the palm's
+    limit, so it is wrapped, while the rule on the catalog sizes says palm; the frames say so too (M = 3)."""
+    phone = find_object(catalog, "phone")
+    view_plan = next(p for p in plan_episodes(catalog, len(catalog), seed=0) if p.object_name == "phone")
+    assert view_plan.from_view and view_plan.primitive == "palm"  # the rule's, until the view has chosen
+    result = run_episode(view_plan, phone)
+    assert result.plan.primitive == result.meta["primitive"] == "wrapping"
+    assert result.plan.task == "grasp phone with wrapping"
+    assert set(result.frames["observation.state"][:, 0]) == {3.0}
+    rule_plan = dataclasses.replace(view_plan, from_view=False)
+    assert run_episode(rule_plan, phone).meta["primitive"] == "palm"
