@@ -33,13 +33,10 @@ from graspprim.planners.polygon import triangulate_fine
 from graspprim.planners.quality import quality_indices
 from graspprim.planners.soft_contact import (
     acceptable_polygon,
-    contact_on_line,
     cross_section,
     hertz_area,
     quadric_geometry,
 )
-
-_Z = np.array([0.0, 0.0, 1.0])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -133,7 +130,9 @@ class ThreeFingerPlanner:
         self.e_star = params.young / (1.0 - params.poisson**2)
         self._geom: dict[int, tuple] = {}
 
-    def _geometry(self, idx: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _geometry(self, idx: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+        """Contact point (3,), outward normal (3,), curvatures (2,), directions (2, 3), R_e (m) of a section
+        point; cached, since neighbouring orientations share contacts."""
         if idx not in self._geom:
             p = np.array([*self.section[idx], self.G[2]])
             near = np.asarray(self.tree.query_ball_point(p, self.nb_radius), dtype=int)
@@ -144,12 +143,12 @@ class ThreeFingerPlanner:
                 near = near[self.vn[near] @ n0 > 0.0]
             nb = self.v[near]
             n_out, kappa, dirs = quadric_geometry(nb, self.G, p)
-            self._geom[idx] = (p, n_out, kappa, dirs)
+            self._geom[idx] = (p, n_out, kappa, dirs, self._effective_radius(n_out, kappa, dirs))
         return self._geom[idx]
 
     def _effective_radius(self, n_out: np.ndarray, kappa: np.ndarray, dirs: np.ndarray) -> float:
         K_obj = (dirs.T * np.clip(kappa, 0.0, None)) @ dirs  # 3x3 shape operator in the tangent plane
-        h = np.cross(n_out, _Z)
+        h = np.array([n_out[1], -n_out[0], 0.0])  # n_out x z, written out (np.cross is slow on 3-vectors)
         h = h / np.linalg.norm(h) if np.linalg.norm(h) > 1e-9 else dirs[0]
         K = K_obj + np.outer(h, h) / self.p.finger_radius
         k12 = np.linalg.eigvalsh(np.stack([dirs @ K @ dirs[0], dirs @ K @ dirs[1]]))
@@ -158,26 +157,51 @@ class ThreeFingerPlanner:
         k12 = np.clip(k12, 1.0 / self.size, None)
         return float(1.0 / math.sqrt(k12[0] * k12[1]))
 
-    def evaluate(self, theta_deg: float) -> GraspEvaluation:
-        """Contacts, acceptable polygon and polygon-averaged contact area S for orientation theta (deg)."""
-        th = math.radians(theta_deg)
-        u, v = np.array([math.cos(th), math.sin(th)]), np.array([-math.sin(th), math.cos(th)])
-        g2 = self.G[:2]
-        hits = [contact_on_line(self.section, g2, u, v, +self.spacing / 2, self.p.finger_radius),
-                contact_on_line(self.section, g2, u, v, -self.spacing / 2, self.p.finger_radius),
-                contact_on_line(self.section, g2, -u, v, 0.0, self.p.finger_radius)]
-        if any(h is None for h in hits):
-            return GraspEvaluation(theta_deg, 0.0, np.zeros((0, 2)), None, None, None)
-        geo = [self._geometry(h[0]) for h in hits]
-        P = np.array([g[0] for g in geo])
-        N_in = np.array([-g[1] for g in geo])
-        kap = np.array([g[2] for g in geo])
-        poly = acceptable_polygon(P[:, :2], N_in, self.p.mu, self.bound)
-        if len(poly) == 0:
-            return GraspEvaluation(theta_deg, 0.0, poly, P, N_in, kap)
-        R_e = np.array([self._effective_radius(g[1], g[2], g[3]) for g in geo])
-        centres, areas = triangulate_fine(poly, self.p.subdivisions)
-        d = centres[:, None, :] - P[None, :, :2]  # (q, 3, 2) force directions towards Q
+    def contacts(self, thetas_deg: np.ndarray) -> np.ndarray:
+        """Section indices (T, 3) of the points each finger touches first, -1 where it misses.
+
+        All orientations (T,) deg at once: for the finger circle of radius R sliding along its approach line
+        (fingers 0/1 from +u at +-d/2 along v, finger 2 from -u on the centre line), the touching point is
+        the section point of largest s + sqrt(R^2 - lateral^2) among those within R of the line.
+        """
+        th = np.radians(np.asarray(thetas_deg, dtype=np.float64))
+        rel = self.section - self.G[:2]
+        along = rel @ np.stack([np.cos(th), np.sin(th)])  # (k, T): coordinate along u
+        across = rel @ np.stack([-np.sin(th), np.cos(th)])  # (k, T): coordinate along v
+        R, out = self.p.finger_radius, np.empty((len(th), 3), dtype=np.int64)
+        for f, (sign, offset) in enumerate(((1.0, self.spacing / 2), (1.0, -self.spacing / 2), (-1.0, 0.0))):
+            lateral = across - offset
+            ok = np.abs(lateral) < R
+            s_touch = np.where(ok, sign * along + np.sqrt(np.clip(R**2 - lateral**2, 0.0, None)), -np.inf)
+            out[:, f] = np.where(ok.any(axis=0), np.argmax(s_touch, axis=0), -1)
+        return out
+
+    def evaluate_many(self, thetas_deg: np.ndarray) -> list[GraspEvaluation]:
+        """:class:`GraspEvaluation` of each orientation (T,) deg, S computed for all of them in one pass.
+
+        Contacts, acceptable polygon and the polygon-averaged contact area S (eq. 6 equilibrium, eq. 1 Hertz
+        areas): S depends on theta only through the contacts, whose geometry is cached per section point.
+        """
+        evals, pieces = [], []  # pieces: (evaluation index, P (3, 3), N_in (3, 3), R_e (3,), centres, areas)
+        for theta, hit in zip(np.asarray(thetas_deg, dtype=np.float64), self.contacts(thetas_deg), strict=True):
+            if np.any(hit < 0):
+                evals.append(GraspEvaluation(float(theta), 0.0, np.zeros((0, 2)), None, None, None))
+                continue
+            geo = [self._geometry(int(i)) for i in hit]
+            P = np.array([g[0] for g in geo])
+            N_in = np.array([-g[1] for g in geo])
+            poly = acceptable_polygon(P[:, :2], N_in, self.p.mu, self.bound)
+            evals.append(GraspEvaluation(float(theta), 0.0, poly, P, N_in, np.array([g[2] for g in geo])))
+            if len(poly):
+                pieces.append((len(evals) - 1, P, N_in, np.array([g[4] for g in geo]),
+                               *triangulate_fine(poly, self.p.subdivisions)))
+        if not pieces:
+            return evals
+        counts = np.array([len(pc[4]) for pc in pieces])
+        rep = lambda k: np.repeat(np.stack([pc[k] for pc in pieces]), counts, axis=0)  # noqa: E731 - per centre
+        P2, N2, R_e = rep(1)[:, :, :2], rep(2)[:, :, :2], rep(3)
+        centres, areas = np.concatenate([pc[4] for pc in pieces]), np.concatenate([pc[5] for pc in pieces])
+        d = centres[:, None, :] - P2  # (q, 3, 2) force directions towards Q
         d /= np.linalg.norm(d, axis=-1, keepdims=True)
         # equilibrium sum_i lam_i d_i = 0 -> lam = (cross(d1,d2), cross(d2,d0), cross(d0,d1)) up to scale
         cr = lambda a, b: a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]  # noqa: E731
@@ -185,16 +209,23 @@ class ThreeFingerPlanner:
         lam *= np.sign(lam[:, 2:3] + 1e-300)
         valid = np.all(lam > 0, axis=1)
         lam = self.p.force * lam / np.where(valid, lam[:, 2], 1.0)[:, None]
-        f_n = lam * np.einsum("qik,ik->qi", d, N_in[:, :2])
-        S_q = hertz_area(f_n, R_e[None, :], self.e_star).sum(axis=1)
+        f_n = lam * np.einsum("qik,qik->qi", d, N2)
+        S_q = hertz_area(f_n, R_e, self.e_star).sum(axis=1)
         w = areas * valid
-        S = float(np.sum(w * S_q) / np.sum(w)) if np.sum(w) > 0 else 0.0
-        return GraspEvaluation(theta_deg, S, poly, P, N_in, kap)
+        wS, ends = w * S_q, np.cumsum(counts)
+        for pc, a, b in zip(pieces, ends - counts, ends, strict=True):  # np.sum per orientation, as one at a time
+            m = np.sum(w[a:b])
+            evals[pc[0]].S = float(np.sum(wS[a:b]) / m) if m > 0 else 0.0
+        return evals
+
+    def evaluate(self, theta_deg: float) -> GraspEvaluation:
+        """Contacts, acceptable polygon and polygon-averaged contact area S for orientation theta (deg)."""
+        return self.evaluate_many(np.array([theta_deg]))[0]
 
     def sweep(self) -> tuple[np.ndarray, np.ndarray]:
         """S(theta) for theta = 0..359 deg in 1 deg steps: (thetas (360,), S (360,) m^2)."""
         thetas = np.arange(360.0)
-        return thetas, np.array([self.evaluate(t).S for t in thetas])
+        return thetas, np.array([e.S for e in self.evaluate_many(thetas)])
 
 
 def smooth_circular(S: np.ndarray, window: int) -> np.ndarray:
