@@ -29,7 +29,9 @@ from graspprim.planners.params import PlannerParams, check_int, check_range
 from graspprim.planners.quality import quality_indices
 from graspprim.planners.registry import register
 from graspprim.planners.visual_hull import (
+    View,
     bounding_planes,
+    in_visual_hull,
     polyhedron_vertices,
     preshape_ellipsoid,
     render_silhouettes,
@@ -127,13 +129,6 @@ class ElasticNet:
         flip = np.einsum("ij,ij->i", n, g.reshape(-1, 3) - self.x.mean(axis=0)) < 0
         n[flip] *= -1
         return n
-
-
-def _in_hull(views, X: np.ndarray) -> np.ndarray:
-    inside = np.ones(len(X), dtype=bool)
-    for v in views:
-        inside &= v.inside(X)
-    return inside
 
 
 class LocalGraspPlanner:
@@ -242,19 +237,39 @@ def fingertip_paths(via_points: list, final: np.ndarray, final_normals: np.ndarr
     return np.concatenate([floating, approach])
 
 
-def run_floating_visual(spec, p: FloatingVisualParams) -> dict:
-    """Preshape, reconstruct and plan in parallel (interleaved); returns contacts, net and timings (s)."""
+def run_floating_visual(spec, p: FloatingVisualParams, views: list[View] | None = None,
+                        support: tuple[np.ndarray, np.ndarray] | None = None,
+                        approach_world: np.ndarray | None = None) -> dict:
+    """Preshape, reconstruct and plan in parallel (interleaved); returns contacts, net and timings (s).
+
+    Args:
+        spec: catalog object whose silhouettes are rendered when ``views`` is None (unused otherwise).
+        p: planner parameters.
+        views: calibrated silhouettes of the object (world frame), e.g. MuJoCo renders of a trial's own scene;
+            None renders ``spec`` alone (:func:`~graspprim.planners.visual_hull.render_silhouettes`).
+        support: half-spaces A x <= d (A (m, 3), d (m,)) the object is known to lie in, e.g. above the table it
+            stands on: they bound the polyhedron and the hull where no camera sees (under the object).
+        approach_world: unit direction (3,) along which the hand approaches, world frame, imposed as the
+            preshape's first axis and so the net's polar axis (fingers start on its equator, the height barrier
+            acts along it). None: the major axis (paper 003's firm grasp).
+
+    Returns:
+        dict with ``contacts`` (n_f, 3) m and ``normals_in`` (n_f, 3) in the views' frame, the net, planner,
+        timings (s) and the preshape.
+    """
     t0 = time.perf_counter()
-    views = render_silhouettes(spec, p.n_views)
+    views = render_silhouettes(spec, p.n_views) if views is None else views
     t_render = time.perf_counter() - t0
     A, d = bounding_planes(views)
+    if support is not None:
+        A, d = np.vstack([A, support[0]]), np.concatenate([d, support[1]])
     verts = polyhedron_vertices(A, d)
     centre = triangulate_centre(views)
-    c, axes, semi = preshape_ellipsoid(verts, centre)
+    c, axes, semi = preshape_ellipsoid(verts, centre, axis=approach_world)
+    L = float(semi.max())  # the major semi-axis, whatever the polar axis
     net = ElasticNet(c, axes, semi, p.grid)
-    L = float(semi[0])
     planner = LocalGraspPlanner(net, p, L)
-    inside = _in_hull(views, net.x)
+    inside = in_visual_hull(views, net.x, support)
     alpha = np.ones(len(net.x))
     crossings = np.zeros(len(net.x), dtype=int)
     steps = 0
@@ -268,7 +283,7 @@ def run_floating_visual(spec, p: FloatingVisualParams) -> dict:
         net.v = (net.v + p.dt / p.mass * F) / (1.0 + p.dt * p.damping / p.mass)
         net.v[~active] = 0.0
         net.x = net.x + p.dt * net.v
-        now = _in_hull(views, net.x)
+        now = in_visual_hull(views, net.x, support)
         flip = now != inside
         alpha[flip] *= -p.eps
         crossings[flip] += 1

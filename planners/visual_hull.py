@@ -1,18 +1,20 @@
 """Paper 003 Sec. III: silhouettes from n viewpoints, bounding-box polyhedron, pseudo-inertia ellipsoid.
 
-Silhouettes are MuJoCo segmentation renders (EGL, 160x120 by default) of a small MJCF holding the object's
-primitive geom at the origin. Each silhouette's bounding box gives four planes through the camera centre;
-their half-spaces A x <= d (eq. 1) bound a polyhedron containing the visual hull. An interior point comes
-from a linear programme (Chebyshev centre), the vertices from half-space intersection (scipy/qhull). The
-vertices' central moments form the pseudo-inertia tensor whose eigenvectors/values give the axes of an
-ellipsoid, enlarged until it wraps every vertex. The object's centre is estimated by least-squares
-triangulation of the silhouette centroids' viewing rays.
+Silhouettes are MuJoCo segmentation renders (EGL, 160x120 by default) of a compiled scene: a small MJCF holding a
+catalog object's primitive geom at the origin (:func:`render_silhouettes`), or a scene the caller built, e.g. a
+trial's table and placed object (:func:`render_views`). Each silhouette's bounding box gives four planes through
+the camera centre; their half-spaces A x <= d (eq. 1) bound a polyhedron containing the visual hull. An interior
+point comes from a linear programme (Chebyshev centre), the vertices from half-space intersection (scipy/qhull).
+The vertices' central moments form the pseudo-inertia tensor whose eigenvectors/values give the axes of an
+ellipsoid, enlarged until it wraps every vertex. The object's centre is estimated by least-squares triangulation
+of the silhouette centroids' viewing rays.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 
 import numpy as np
 from scipy.optimize import linprog
@@ -92,27 +94,35 @@ class View:
         return out
 
 
-def view_directions(n: int) -> np.ndarray:
-    """n unit vectors spread on the sphere (Fibonacci lattice), from the object towards the cameras."""
+def view_directions(n: int, z_min: float = -1.0, z_max: float = 1.0) -> np.ndarray:
+    """n unit vectors (n, 3) from the object towards the cameras, spread (Fibonacci lattice) over the band
+    ``z_min <= z <= z_max`` of the sphere (default: the whole sphere)."""
     k = np.arange(n) + 0.5
-    z = 1.0 - 2.0 * k / n
+    z = z_max - (z_max - z_min) * k / n
     phi = k * math.pi * (3.0 - math.sqrt(5.0))
     r = np.sqrt(1.0 - z * z)
     return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
 
 
-def render_silhouettes(spec, n_views: int = 13, width: int = 160, height: int = 120) -> list[View]:
-    """Segmentation renders of ``spec`` from ``n_views`` viewpoints at 4x its bounding radius.
+def render_views(model, data, lookat: np.ndarray, distance: float, directions: np.ndarray,
+                 is_object: Callable[[np.ndarray], np.ndarray], width: int = 160,
+                 height: int = 120) -> list[View]:
+    """Calibrated segmentation silhouettes of a compiled MuJoCo scene, one per camera direction.
+
+    Args:
+        model, data: the scene (``mujoco.MjModel``/``MjData``, forward-computed); world frame, m.
+        lookat: point every camera aims at, shape (3,) (m).
+        distance: camera distance from ``lookat`` (m).
+        directions: unit vectors from ``lookat`` towards the cameras, shape (n, 3).
+        is_object: segmentation image (H, W, 2) of (object id, object type), -1 for background -> silhouette
+            mask (H, W) bool.
+        width, height: image size (px).
 
     Raises:
         PlannerError: MuJoCo cannot create a rendering context (set MUJOCO_GL=egl or osmesa).
     """
     import mujoco
 
-    model = mujoco.MjModel.from_xml_string(mjcf_from_spec(spec))
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    radius = 0.5 * float(np.linalg.norm(spec.extents()))
     try:
         renderer = mujoco.Renderer(model, height, width)
     except Exception as exc:  # noqa: BLE001 - any GL failure
@@ -123,9 +133,9 @@ def render_silhouettes(spec, n_views: int = 13, width: int = 160, height: int = 
         opt = mujoco.MjvOption()
         cam = mujoco.MjvCamera()
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-        cam.lookat[:] = 0.0
-        cam.distance = 4.0 * radius
-        for d in view_directions(n_views):
+        cam.lookat[:] = lookat
+        cam.distance = distance
+        for d in directions:
             cam.azimuth = math.degrees(math.atan2(-d[1], -d[0]))
             cam.elevation = math.degrees(math.asin(-np.clip(d[2], -0.999, 0.999)))
             renderer.update_scene(data, cam, scene_option=opt)
@@ -138,9 +148,26 @@ def render_silhouettes(spec, n_views: int = 13, width: int = 160, height: int = 
             half_w = float(gl.frustum_width) or (gl.frustum_top - gl.frustum_bottom) / 2.0 * width / height
             views.append(View(pos, fwd, up, np.cross(fwd, up), float(gl.frustum_near),
                               float(gl.frustum_top), float(gl.frustum_bottom), float(gl.frustum_center),
-                              half_w, img[..., 0] >= 0))
+                              half_w, np.asarray(is_object(img), dtype=bool)))
     finally:
         renderer.close()
+    return views
+
+
+def render_silhouettes(spec, n_views: int = 13, width: int = 160, height: int = 120) -> list[View]:
+    """Segmentation renders of the catalog ``spec`` alone from ``n_views`` viewpoints at 4x its bounding radius.
+
+    Raises:
+        PlannerError: no rendering context, or the object is invisible in every view.
+    """
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_string(mjcf_from_spec(spec))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    radius = 0.5 * float(np.linalg.norm(spec.extents()))
+    views = render_views(model, data, np.zeros(3), 4.0 * radius, view_directions(n_views),
+                         lambda seg: seg[..., 0] >= 0, width, height)
     if not any(v.mask.any() for v in views):
         raise PlannerError(f"object {spec.name!r} is invisible in every view")
     return views
@@ -183,6 +210,17 @@ def polyhedron_vertices(A: np.ndarray, d: np.ndarray) -> np.ndarray:
     return verts
 
 
+def in_visual_hull(views: list[View], X: np.ndarray, support: tuple[np.ndarray, np.ndarray] | None = None):
+    """True for points X (n, 3) seen on every silhouette and inside the ``support`` half-spaces A x <= d
+    (A (m, 3), d (m,); e.g. above the table top, which the cameras cannot see past)."""
+    inside = np.ones(len(X), dtype=bool)
+    for v in views:
+        inside &= v.inside(X)
+    if support is not None:
+        inside &= np.all(X @ support[0].T <= support[1], axis=1)
+    return inside
+
+
 def triangulate_centre(views: list[View]) -> np.ndarray:
     """Least-squares intersection (3,) of the rays through the silhouette centroids."""
     M, b = np.zeros((3, 3)), np.zeros(3)
@@ -197,18 +235,34 @@ def triangulate_centre(views: list[View]) -> np.ndarray:
     return np.linalg.solve(M, b)
 
 
-def preshape_ellipsoid(vertices: np.ndarray, centre: np.ndarray, margin: float = 1.05):
+def preshape_ellipsoid(vertices: np.ndarray, centre: np.ndarray, margin: float = 1.05,
+                       axis: np.ndarray | None = None):
     """Ellipsoid from the pseudo-inertia tensor of the polyhedron vertices (central moments mu_ijk).
 
+    Args:
+        vertices: polyhedron vertices, shape (k, 3) (m).
+        centre: the ellipsoid's centre, shape (3,) (m).
+        margin: enlargement beyond the farthest vertex.
+        axis: a unit direction (3,) imposed as the first axis (the hand's approach); the other two are then the
+            principal directions of the tensor restricted to the plane normal to it. None: all three free.
+
     Returns:
-        (centre (3,), axes (3, 3) columns = principal directions sorted by decreasing semi-axis,
-        semi_axes (3,) m), enlarged by ``margin`` beyond the farthest vertex.
+        (centre (3,), axes (3, 3) columns = principal directions (with ``axis`` None sorted by decreasing
+        semi-axis, else ``axis`` first and the other two by decreasing semi-axis), semi_axes (3,) m), enlarged
+        by ``margin`` beyond the farthest vertex.
     """
     q = vertices - vertices.mean(axis=0)
     inertia = q.T @ q  # [[mu200, mu110, mu101], [mu110, mu020, mu011], [mu101, mu011, mu002]]
-    evals, evecs = np.linalg.eigh(inertia)
-    order = np.argsort(-evals)
-    evals, evecs = evals[order], evecs[:, order]
+    if axis is None:
+        evals, evecs = np.linalg.eigh(inertia)
+        order = np.argsort(-evals)
+        evals, evecs = evals[order], evecs[:, order]
+    else:
+        a = np.asarray(axis, float) / np.linalg.norm(axis)
+        basis = np.linalg.svd(np.eye(3) - np.outer(a, a))[0][:, :2]  # orthonormal basis of the normal plane
+        ev2, vec2 = np.linalg.eigh(basis.T @ inertia @ basis)
+        evecs = np.column_stack([a, basis @ vec2[:, ::-1]])
+        evals = np.r_[a @ inertia @ a, ev2[::-1]]
     sig = np.sqrt(np.maximum(evals, 1e-18))
     y = (vertices - centre) @ evecs
     scale = float(np.max(np.sqrt(((y / sig) ** 2).sum(axis=1))))

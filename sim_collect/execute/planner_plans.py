@@ -14,12 +14,18 @@ the catalog: sizes, pose and shape come from the view. Each planner gets that bo
   nominal force F and fingers 0 and 1 with the forces that balance it along the planned normals (the
   equilibrium of its Sec. 6); soft-finger contact with the planner's mu, fingertips of its finger radius R
   (a sphere where the paper has a vertical cylinder).
+* ``floating-visual`` (paper 003): the visual hull of the trial's own MuJoCo silhouettes
+  (:mod:`~graspprim.sim_collect.execute.planner_views`, cameras aimed at the perceived box, the table top
+  bounding the object from below), its preshape ellipsoid, elastic net and local planner with the hand
+  approaching from above (the net's polar axis the ellipsoid axis nearest the vertical), 3 fingertips on the
+  planned net points along the net's inward normals. Paper 003 plans no force: the fingertips share
+  :data:`FV_FORCE_N` on average, balanced along the planned normals; point contacts with friction.
 * ``flat-object`` (paper 001): a lateral grasp of a flat object lying on a table, thumb slid under an edge.
   It does not apply to an object that is not flat and lying (the row says why); for one that is, its
   thumb-under-edge insertion needs the epicyclic thumb, which the fingertip gripper does not model, so it is
   reported as not executed rather than scored.
 
-Section grasps are made in the horizontal plane through the box centre, raised to clear the table by
+Section grasps (002, 000) are made in the horizontal plane through the box centre, raised to clear the table by
 :data:`TABLE_CLEARANCE_M` under a fingertip; an object lower than that is out of reach of a section grasp.
 """
 
@@ -39,11 +45,16 @@ from graspprim.sim_collect.world.depth_camera import capture_point_cloud
 from graspprim.sim_collect.world.env import Randomization
 from graspprim.sim_collect.world.scene import SceneOptions
 
-__all__ = ["EXECUTABLE_PLANNERS", "GA_PRESSURE_KPA", "GA_SHORE", "PerceivedObject", "PlannedGrasp", "perceive",
-           "plan_fingertips", "scene_options"]
+__all__ = ["EXECUTABLE_PLANNERS", "FV_FORCE_N", "GA_PRESSURE_KPA", "GA_SHORE", "VIEW_PLANNERS", "PerceivedObject",
+           "PlannedGrasp", "perceive", "plan_fingertips", "scene_options"]
 
 #: Planners ``--planner`` accepts.
-EXECUTABLE_PLANNERS = ("stability-ga", "three-finger", "flat-object")
+EXECUTABLE_PLANNERS = ("stability-ga", "three-finger", "floating-visual", "flat-object")
+#: Planners that plan on the trial's silhouettes (pass them to :func:`plan_fingertips`).
+VIEW_PLANNERS = ("floating-visual",)
+#: Paper 003's fingertips: mean normal force (N). The paper plans none; 2 N lets 3 fingertips at mu 0.5 carry
+#: 3 N, the weight of the heaviest catalog object bar the book, and stays near the soft hand's oracle squeeze.
+FV_FORCE_N = 2.0
 #: Paper 002's finger: Shore A hardness and the pressure it is driven at (the PCU-SMN controller's top, kPa).
 GA_SHORE = 50
 GA_PRESSURE_KPA = 120.0
@@ -204,6 +215,28 @@ def _three_finger(obj: PerceivedObject, cfg: FingertipGripperConfig) -> PlannedG
                                           "semi_axes_m": [rx, ry, rz], "force_source": "000 nominal F, balanced"})
 
 
+def _floating_visual(obj: PerceivedObject, cfg: FingertipGripperConfig, views) -> PlannedGrasp:
+    from graspprim.planners import get_planner
+    from graspprim.planners.errors import PlannerError
+    from graspprim.planners.floating_visual import run_floating_visual
+    from graspprim.sim_collect.execute.planner_views import TABLE_SUPPORT
+
+    if _section_height(obj, cfg.tip_radius_m) is None:
+        return _too_low(obj, cfg.tip_radius_m)
+    params = get_planner("floating-visual").params_cls(fingers=3, global_samples=0)
+    try:  # the hand comes from above: the approach is world -z
+        res = run_floating_visual(None, params, views=views, support=TABLE_SUPPORT, approach_world=(0.0, 0.0, -1.0))
+    except PlannerError as exc:
+        return PlannedGrasp(None, True, f"floating-visual found no grasp: {exc}")
+    normals = res["normals_in"]
+    forces = balancing_forces(normals, 0, 1.0)
+    plan = FingertipPlan(res["contacts"], normals, forces * FV_FORCE_N / forces.mean(), condim=3)
+    return PlannedGrasp(plan, True, info={
+        "semi_axes_m": np.asarray(res["ellipsoid"][2]).tolist(), "n_views": len(views),
+        "reconstruction_steps": res["steps"], "planner_iterations": len(res["planner"].history) - 1,
+        "planner_s": res["runtime_s"], "force_source": f"not in 003: {FV_FORCE_N} N mean, balanced"})
+
+
 def _flat_object(obj: PerceivedObject, cfg: FingertipGripperConfig) -> PlannedGrasp:
     height, width = float(obj.extents[2]), float(min(obj.extents[:2]))
     if not (height < FLAT_LYING_MAX_HEIGHT_M and height < width / 5):
@@ -216,22 +249,32 @@ def _flat_object(obj: PerceivedObject, cfg: FingertipGripperConfig) -> PlannedGr
 _ADAPTERS = {"stability-ga": _stability_ga, "three-finger": _three_finger, "flat-object": _flat_object}
 
 
-def plan_fingertips(planner: str, obj: PerceivedObject | None,
-                    config: FingertipGripperConfig | None = None) -> tuple[PlannedGrasp, float]:
-    """Run ``planner`` on the perceived object.
+def plan_fingertips(planner: str, obj: PerceivedObject | None, config: FingertipGripperConfig | None = None,
+                    views: list | None = None) -> tuple[PlannedGrasp, float]:
+    """Run ``planner`` on the perceived object (and, for :data:`VIEW_PLANNERS`, the trial's silhouettes).
+
+    Args:
+        planner: one of :data:`EXECUTABLE_PLANNERS`.
+        obj: the box perceived in the trial's depth view, ``None`` when it shows no object.
+        config: the fingertip gripper.
+        views: the trial's calibrated silhouettes (:func:`~graspprim.sim_collect.execute.planner_views.
+            trial_silhouettes`), required by :data:`VIEW_PLANNERS`.
 
     Returns:
         (its answer, the planner's wall time in s).
 
     Raises:
-        ConfigError: ``planner`` is not one of :data:`EXECUTABLE_PLANNERS`.
+        ConfigError: ``planner`` is not one of :data:`EXECUTABLE_PLANNERS`, or a view planner has no views.
     """
     from graspprim.sim_collect.errors import ConfigError
 
-    if planner not in _ADAPTERS:
+    if planner not in EXECUTABLE_PLANNERS:
         raise ConfigError(f"--planner must be one of {list(EXECUTABLE_PLANNERS)}, got {planner!r}")
+    if planner in VIEW_PLANNERS and obj is not None and not views:
+        raise ConfigError(f"{planner} plans on the trial's silhouettes: pass views (planner_views.trial_silhouettes)")
     t0 = time.perf_counter()
     if obj is None:
         return PlannedGrasp(None, True, "the depth view shows no object"), time.perf_counter() - t0
-    answer = _ADAPTERS[planner](obj, config or FingertipGripperConfig())
+    config = config or FingertipGripperConfig()
+    answer = _floating_visual(obj, config, views) if planner in VIEW_PLANNERS else _ADAPTERS[planner](obj, config)
     return answer, time.perf_counter() - t0

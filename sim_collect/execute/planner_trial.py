@@ -1,12 +1,13 @@
 """A geometric planner's grasp as a closed-loop trial, scored like the soft hand's, on the same trials.
 
 Per trial (the same ``trial_draw`` and depth-view seed as the soft hand's policies): perceive the object in the
-trial's view, run the planner (:mod:`~graspprim.sim_collect.execute.planner_plans`), build its fingertip gripper
+trial's view (and, for a planner that needs views, render the trial's silhouettes), run the planner
+(:mod:`~graspprim.sim_collect.execute.planner_plans`), build its fingertip gripper
 (:mod:`~graspprim.sim_collect.execute.planner_gripper`), approach, close to the planned forces, then the soft
 hand's lift 10 cm and hold 2 s, scored by :func:`~graspprim.sim_collect.collect.holding.try_hold` and
-:func:`~graspprim.sim_collect.execute.executor.classify_outcome` (success, slip, drop, crush). A planner that
-does not apply to an object gives a row with outcome ``n/a`` and the reason, left out of its rates; a planner
-that applies but finds no grasp is a ``drop``.
+:func:`~graspprim.sim_collect.execute.executor.classify_outcome` (success, slip, drop, crush). A planner that does
+not apply to an object gives a row with outcome ``n/a`` and the reason, left out of its rates; a planner that
+applies but finds no grasp is a ``drop``.
 
 :func:`add_planner_rows` adds a ``planner:<name>`` block per planner to a run's summary (the soft hand's
 blocks untouched), with its rates over the trials it applies to, ``not_applicable`` rows and wall times.
@@ -24,7 +25,8 @@ from graspprim.sim_collect.collect.rule import rule_primitive
 from graspprim.sim_collect.execute.executor import EXECUTION_TRIAL, TrialResult, classify_outcome, trial_draw
 from graspprim.sim_collect.execute.planner_env import FingertipGraspEnv
 from graspprim.sim_collect.execute.planner_gripper import FingertipGripperConfig
-from graspprim.sim_collect.execute.planner_plans import perceive, plan_fingertips, scene_options
+from graspprim.sim_collect.execute.planner_plans import VIEW_PLANNERS, perceive, plan_fingertips, scene_options
+from graspprim.sim_collect.execute.planner_views import trial_silhouettes
 from graspprim.sim_collect.execute.summary import best_per_category, category_table, policy_block, rates
 from graspprim.sim_collect.hand.config import HandConfig
 from graspprim.sim_collect.world.catalog import ObjectSpec
@@ -49,7 +51,7 @@ class PlannerTrialResult(TrialResult):
         applicable: False: the planner is not made for this object (``outcome`` is ``n/a``, not scored).
         reason: why there was no grasp (not applicable, or the planner found none).
         planned_force_n: mean planned normal force per fingertip (N), ``None`` without a plan.
-        planning_s: wall time of the view, the perception and the planner (s).
+        planning_s: wall time of the view, the perception, the silhouettes (003) and the planner (s).
         execution_s: wall time of building the gripper scene, approach, closing and the lift-and-hold (s).
         mujoco_warnings: MuJoCo warnings raised during the execution (name -> count).
         planner_info: the planner's outputs (angles, w, S, force source, ...).
@@ -101,7 +103,8 @@ def run_planner_trial(spec: ObjectSpec, planner: str, draw: Randomization, seed:
     config = config or FingertipGripperConfig()
     t0 = time.perf_counter()
     obj, cloud = perceive(spec, draw, seed, object_index, trial, hand)
-    answer, _ = plan_fingertips(planner, obj, config)
+    views = trial_silhouettes(spec, draw, obj, hand) if planner in VIEW_PLANNERS and obj is not None else None
+    answer, _ = plan_fingertips(planner, obj, config, views)
     planning_s = time.perf_counter() - t0
     base = dict(policy=PLANNER_PREFIX + planner, object=spec.name, category=spec.category, split=split, trial=trial,
                 rule_primitive=rule_primitive(spec, hand), grasp_source="view", view_primitive=None,

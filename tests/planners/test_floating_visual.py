@@ -11,7 +11,12 @@ from graspprim.planners.grasp import Grasp
 from graspprim.planners.object_surface import catalog_object as _spec
 from graspprim.planners.object_surface import sample_surface
 from graspprim.planners.registry import get_planner
-from graspprim.planners.visual_hull import bounding_planes, polyhedron_vertices, render_silhouettes
+from graspprim.planners.visual_hull import (
+    bounding_planes,
+    polyhedron_vertices,
+    preshape_ellipsoid,
+    render_silhouettes,
+)
 
 
 @pytest.fixture(scope="module")
@@ -48,6 +53,27 @@ def test_net_shrinks_onto_hull_and_planner_spreads_fingers():
     assert np.allclose(paths[-1], P)  # the approach ends on the contacts
     d = np.einsum("fk,fk->f", paths[-10] - P, -res["normals_in"])
     assert np.allclose(d, 0.02, atol=1e-9)  # approach starts at the safety distance along the normal
+
+
+def test_preshape_takes_the_hands_approach_as_its_first_axis(bottle_views):
+    V = polyhedron_vertices(*bounding_planes(bottle_views))
+    tilted = np.array([0.3, 0.0, -1.0]) / np.hypot(0.3, 1.0)
+    c, axes, semi = preshape_ellipsoid(V, V.mean(axis=0), axis=tilted)
+    assert np.allclose(axes[:, 0], tilted) and np.allclose(axes.T @ axes, np.eye(3), atol=1e-12)
+    assert semi[1] >= semi[2]
+    y = (V - c) @ axes
+    assert np.all(((y / semi) ** 2).sum(axis=1) <= 1.0)  # it still wraps every vertex
+
+
+def test_given_views_replace_the_catalog_render_and_support_bounds_the_hull(bottle_views):
+    p = FloatingVisualParams(object="water_bottle", grid=10, global_samples=0, max_steps=100)
+    own = run_floating_visual(_spec("water_bottle"), p)
+    given = run_floating_visual(None, p, views=bottle_views)  # no spec: nothing to render it from
+    np.testing.assert_allclose(given["contacts"], own["contacts"], atol=1e-12)
+    table = (np.array([[0.0, 0.0, -1.0]]), np.array([0.0]))  # "the bottle stands on z = 0" (it is centred on it)
+    cut = run_floating_visual(None, p, views=bottle_views, support=table, approach_world=np.array([0.0, 0.0, -1.0]))
+    assert cut["hull_vertices"][:, 2].min() > -1e-9 > own["hull_vertices"][:, 2].min()
+    assert np.allclose(cut["ellipsoid"][1][:, 0], [0.0, 0.0, -1.0])
 
 
 def test_table1_row_and_registry():

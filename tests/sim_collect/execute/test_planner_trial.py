@@ -22,8 +22,9 @@ FLAT = ObjectSpec("test_sheet", "flat_lying", "box", {"x": 0.2, "y": 0.15, "z": 
 
 
 @pytest.mark.parametrize(("spec", "planner", "fingers"),
-                         [(BOX, "stability-ga", 4), (CYLINDER, "stability-ga", 4), (CYLINDER, "three-finger", 3)],
-                         ids=["box-002", "cylinder-002", "cylinder-000"])
+                         [(BOX, "stability-ga", 4), (CYLINDER, "stability-ga", 4), (CYLINDER, "three-finger", 3),
+                          (BOX, "floating-visual", 3), (CYLINDER, "floating-visual", 3)],
+                         ids=["box-002", "cylinder-002", "cylinder-000", "box-003", "cylinder-003"])
 def test_planned_force_holds_and_a_tenth_slips(spec, planner, fingers):
     draw = trial_draw(0, 0, 0)
     full = run_planner_trial(spec, planner, draw, 0, 0, 0)
@@ -95,6 +96,9 @@ def test_an_object_below_a_fingertip_is_out_of_a_section_grasps_reach():
 def test_unknown_planner_and_bad_plan_name_the_field():
     with pytest.raises(ConfigError, match="--planner must be one of"):
         plan_fingertips("dwa", None)
+    obj, _ = perceive(BOX, trial_draw(0, 0, 0), 0, 0, 0)
+    with pytest.raises(ConfigError, match="pass views"):  # 003 never falls back to a catalog render
+        plan_fingertips("floating-visual", obj)
     with pytest.raises(ConfigError, match="forces_n"):
         FingertipPlan(np.zeros((2, 3)), np.array([[1.0, 0, 0], [-1.0, 0, 0]]), np.array([1.0, -1.0]))
 

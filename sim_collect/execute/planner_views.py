@@ -1,0 +1,61 @@
+"""The trial's own silhouettes for a planner that needs views (paper 003's visual hull), never the catalog's.
+
+The trial's table-and-placed-object scene (:func:`~graspprim.sim_collect.execute.planner_gripper.object_scene_xml`
+with the trial's randomisation, no hand) is rendered by MuJoCo's segmentation renderer from
+:data:`N_VIEWS` cameras on a band above the table (:data:`ELEVATION_DEG`), aimed at the object box perceived in
+the trial's depth view and kept at 4x its bounding radius, as paper 003's preshaping views are. A silhouette is
+every pixel showing something on the table (the object, and the stand of a standing flat object, which a camera
+cannot tell from it); the table and the background are not. Cameras stay above the table, so the planner is
+told the table top bounds the object from below (:data:`TABLE_SUPPORT`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from graspprim.planners.floating_visual import FloatingVisualParams
+from graspprim.planners.visual_hull import View, render_views, view_directions
+from graspprim.sim_collect.execute.planner_gripper import object_scene_xml
+from graspprim.sim_collect.execute.planner_plans import PerceivedObject, scene_options
+from graspprim.sim_collect.hand.config import HandConfig
+from graspprim.sim_collect.world.catalog import ObjectSpec
+from graspprim.sim_collect.world.env import Randomization
+
+__all__ = ["ELEVATION_DEG", "N_VIEWS", "TABLE_SUPPORT", "trial_silhouettes"]
+
+#: Views per trial: as many as paper 003's planner renders of a catalog object.
+N_VIEWS = FloatingVisualParams().n_views
+#: Camera elevations above the table's plane (deg): low enough to see the sides, never from under the table.
+ELEVATION_DEG = (20.0, 80.0)
+#: The table top (world z = 0) as a half-space A x <= d the object lies in: -z <= 0.
+TABLE_SUPPORT = (np.array([[0.0, 0.0, -1.0]]), np.array([0.0]))
+
+
+def trial_silhouettes(spec: ObjectSpec, draw: Randomization, obj: PerceivedObject, hand: HandConfig | None = None,
+                      n_views: int = N_VIEWS, width: int = 160, height: int = 120) -> list[View]:
+    """Calibrated silhouettes (world frame) of the trial's placed object, the cameras placed from the perceived box.
+
+    Args:
+        spec: the object (it builds the scene's physics, as in every trial; the cameras never read it).
+        draw: the trial's randomisation (the object's placement, yaw, friction and mass).
+        obj: the box perceived in the trial's depth view: the cameras aim at its centre.
+        hand: soft hand parameters (the stand height of a standing flat object).
+        n_views: cameras on the band.
+        width, height: image size (px).
+    """
+    model = mujoco.MjModel.from_xml_string(object_scene_xml(spec, scene_options(draw), hand))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    table = model.geom("table").id
+
+    def on_the_table(seg: np.ndarray) -> np.ndarray:
+        is_table = (seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM) & (seg[..., 0] == table)
+        return (seg[..., 0] >= 0) & ~is_table
+
+    z_min, z_max = (math.sin(math.radians(e)) for e in ELEVATION_DEG)
+    radius = 0.5 * float(np.linalg.norm(obj.extents))
+    return render_views(model, data, obj.centre_world, 4.0 * radius, view_directions(n_views, z_min, z_max),
+                        on_the_table, width, height)
