@@ -31,7 +31,8 @@ from sklearn.tree import DecisionTreeClassifier
 
 from graspprim.models.errors import DatasetColumnsError
 
-__all__ = ["GEOMETRY_FEATURES", "compare_with_rule", "make_primitive_estimator", "primitive_table", "training_rows"]
+__all__ = ["GEOMETRY_FEATURES", "PRIMITIVE_NAMES", "annotate_candidates", "candidate_geometry", "compare_with_rule",
+           "make_primitive_estimator", "primitive_table", "training_rows"]
 
 GEOMETRY_FEATURES = ["geometry_width", "geometry_thickness", "geometry_smoothness", "geometry_curvature",
                      "geometry_relative_position", "geometry_height"]
@@ -96,6 +97,60 @@ def training_rows(table: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarr
     if ok.empty:
         raise DatasetColumnsError("no positives: no episode has a frame with stop = 1, so no primitive succeeded")
     return ok[GEOMETRY_FEATURES].to_numpy(np.float64), ok["primitive"].to_numpy(str), ok["object"].to_numpy(str)
+
+
+def candidate_geometry(candidates: list[dict[str, Any]], object_height_m: float) -> np.ndarray:
+    """The chooser's design matrix of grasp candidates as ``POST /v1/grasp`` returns them.
+
+    Args:
+        candidates: dicts with ``width`` and ``thickness`` (m), ``smoothness``, ``curvature`` and
+            ``relative_position`` (dimensionless); ``None`` (JSON null) reads as NaN.
+        object_height_m: height of the object's box frame (m), the dataset's ``geometry_height``.
+
+    Returns:
+        float64 (n, 6) in :data:`GEOMETRY_FEATURES` order: the same values a ``--primitive-mix all`` collection
+        stores per episode from the best candidate of its view.
+    """
+    keys = [name.removeprefix("geometry_") for name in GEOMETRY_FEATURES[:-1]]
+    rows = [[np.nan if c.get(k) is None else float(c[k]) for k in keys] + [float(object_height_m)]
+            for c in candidates]
+    return np.asarray(rows, dtype=np.float64).reshape(len(candidates), len(GEOMETRY_FEATURES))
+
+
+def annotate_candidates(estimator: Any, candidates: list[dict[str, Any]],
+                        object_height_m: float) -> list[dict[str, Any]]:
+    """Copies of ``candidates`` with the learned chooser's choice from each one's geometry.
+
+    Adds ``primitive_learned`` (the most probable primitive name; ``None`` where a geometry value is missing)
+    and ``primitive_learned_proba`` (``{fingertip, palm, wrapping}`` -> probability, 0 for a class the model
+    never saw; ``None`` with ``primitive_learned``). The rule's ``primitive`` is left as it is.
+
+    Args:
+        estimator: fitted classifier over :data:`GEOMETRY_FEATURES` (``predict_proba``, ``classes_``), e.g. the
+            estimator of a ``graspprim train --model primitive`` artifact.
+        candidates: as :func:`candidate_geometry` takes them.
+        object_height_m: height of the object's box frame (m).
+
+    Raises:
+        DatasetColumnsError: the estimator does not take the six geometry values, or predicts a class outside
+            fingertip/palm/wrapping.
+    """
+    n_in = getattr(estimator, "n_features_in_", len(GEOMETRY_FEATURES))
+    classes = [str(c) for c in getattr(estimator, "classes_", [])]
+    if n_in != len(GEOMETRY_FEATURES) or not classes or set(classes) - set(PRIMITIVE_NAMES):
+        raise DatasetColumnsError(f"a primitive chooser takes the {len(GEOMETRY_FEATURES)} values "
+                                  f"{GEOMETRY_FEATURES} and predicts {list(PRIMITIVE_NAMES)}; this estimator takes "
+                                  f"{n_in} and predicts {classes}")
+    out = [dict(c, primitive_learned=None, primitive_learned_proba=None) for c in candidates]
+    X = candidate_geometry(candidates, object_height_m)
+    ok = np.flatnonzero(np.isfinite(X).all(axis=1))
+    if len(ok):
+        proba = estimator.predict_proba(X[ok])
+        for i, p in zip(ok, proba, strict=True):
+            by_name = {name: 0.0 for name in PRIMITIVE_NAMES} | {c: float(v) for c, v in zip(classes, p, strict=True)}
+            out[i]["primitive_learned"] = max(PRIMITIVE_NAMES, key=lambda n: (by_name[n], -PRIMITIVE_NAMES.index(n)))
+            out[i]["primitive_learned_proba"] = by_name
+    return out
 
 
 def _majority(values: list[str]) -> str:

@@ -146,17 +146,33 @@ class Candidate(BaseModel):
     curvature: float | None
     relative_position: float | None
     score: float | None
-    primitive: str | None
+    primitive: str | None = Field(description="The width/thickness rule's primitive for this candidate "
+                                              "(paper 004 Sec. IV).")
+    primitive_learned: str | None = Field(None, description=(
+        "The primitive model's choice from this candidate's geometry (width, thickness, s, c, h and the object's "
+        "height): fingertip, palm or wrapping; null when no primitive model is loaded or a value is missing."))
+    primitive_learned_proba: dict[str, float] | None = Field(None, description=(
+        "The primitive model's probability of each primitive (fingertip, palm, wrapping) for this candidate; "
+        "null with `primitive_learned`."))
 
 
 class GraspResponse(BaseModel):
     model_config = ConfigDict(json_schema_extra={"examples": [
         {"n_points": 2048, "primitive": "palm", "candidates": [
             {"position": [0.0, 0.0, 0.03], "approach": [0.0, 0.0, -1.0], "width": 0.04, "thickness": 0.05,
-             "smoothness": 0.9, "curvature": 0.8, "relative_position": 0.5, "score": 0.74, "primitive": "palm"}]}]})
+             "smoothness": 0.9, "curvature": 0.8, "relative_position": 0.5, "score": 0.74, "primitive": "palm",
+             "primitive_learned": "wrapping",
+             "primitive_learned_proba": {"fingertip": 0.0, "palm": 0.25, "wrapping": 0.75}}],
+         "primitive_learned": "wrapping", "primitive_model": "primitive"}]})
 
     n_points: int
-    primitive: str | None = Field(description="Primitive of the best candidate (null when none is feasible).")
+    primitive: str | None = Field(description="The rule's primitive of the best candidate (null when none is "
+                                              "feasible).")
+    primitive_learned: str | None = Field(None, description="The primitive model's choice for the best candidate "
+                                                            "(null without a primitive model or a candidate).")
+    primitive_model: str | None = Field(None, description="The primitive model that made the `primitive_learned` "
+                                                          "choices (`query.primitive_model` or the first loaded "
+                                                          "one in name order); null when none is loaded.")
     candidates: list[Candidate] = Field(description="Feasible candidates, best first (empty when none).")
     reason: str | None = Field(None, description="Why no candidate could be computed from this cloud (too few "
                                                  "object points after segmentation, degenerate geometry), else null.")

@@ -128,7 +128,10 @@ def execute(
                                      "first-contact, never; plus fixed-angle and force-limit with --dataset, plus "
                                      "model:<name> for every artifact folder under --models."),
     grasp: str = typer.Option("view", "--grasp", help="Where the primitive comes from: view (the best candidate "
-                              "of the trial's simulated depth view; the rule when it has none) or rule (the "
+                              "of the trial's simulated depth view, by the width/thickness rule; the rule when it "
+                              "has none), learned (the primitive model in --models, or the service's of that name, "
+                              "on the same candidate; the view's choice also runs where they differ and "
+                              "summary.json's primitive_choice compares the two on the same trials) or rule (the "
                               "width/thickness rule on the catalog sizes)."),
     primitive: str = typer.Option(None, help="Execute this primitive on every object (overrides --grasp)."),
     dataset: Path = typer.Option(None, "--dataset", help="Collected dataset the fixed-angle and force-limit "
@@ -156,10 +159,12 @@ def execute(
     from graspprim.sim_collect.errors import ConfigError
     from graspprim.sim_collect.execute.executor import run_execution
     from graspprim.sim_collect.execute.grasp_frames import best_policy, render_grasp_frames
+    from graspprim.sim_collect.execute.grasp_view import PrimitiveChooser
     from graspprim.sim_collect.execute.policies import FixedAnglePolicy, ForceLimitPolicy, make_policies, make_policy
     from graspprim.sim_collect.execute.report import write_report
 
     seen, unseen = _select_objects(experiment, objects, unseen_objects, only)
+    chooser = PrimitiveChooser.find(models) if grasp == "learned" else None
     trials = trials or DEFAULT_TRIALS[experiment]
     api_key = None
     if api_key_env:
@@ -188,7 +193,7 @@ def execute(
 
         summary = run_execution(seen, trials, seed, policies, unseen=unseen or None, primitive=primitive,
                                 grasp=grasp, service=service, api_key=api_key, progress=tick, workers=workers,
-                                policy_factory=factory)
+                                policy_factory=factory, chooser=chooser)
         best = best_policy(summary)  # the frames show a soft-hand policy
         if planner:
             from graspprim.sim_collect.execute.planner_trial import add_planner_rows

@@ -1,14 +1,15 @@
 """Closed-loop grasp execution: see the object, close frame by frame, let a policy say stop, lift, hold, score.
 
-One *trial* is (object, trial number): its randomisation (object pose error, friction, mass, switch
-thresholds, suction time constants) is drawn from ``SeedSequence([seed, object_index, trial])`` and its depth
-view's noise from ``SeedSequence([seed, object_index, trial, 1])``, so every policy of a run sees the same
-physical trials and the same grasp. Per trial the primitive comes from the simulated depth view of the placed
-object (:mod:`graspprim.sim_collect.execute.grasp_view`; ``grasp="view"``, falling back to the rule when the view
-gives no candidate) or from paper 004's width/thickness rule (``grasp="rule"``,
-:func:`~graspprim.sim_collect.collect.rule.rule_primitive`). The hand approaches the primitive's pre-grasp pose
-(``plan_grasp``), then closes at the motor's speed one 10 ms frame at a time, asking the policy on every
-frame's group {M, T, P, A}; it stops at the first yes or at full closure (180 deg) and scores the stop with
+One *trial* is (object, trial number): its randomisation (object pose error, friction, mass, switch thresholds,
+suction time constants) is drawn from ``SeedSequence([seed, object_index, trial])`` and its depth view's noise from
+``SeedSequence([seed, object_index, trial, 1])``, so every policy of a run sees the same physical trials and the
+same grasp. Per trial the primitive comes from the simulated depth view of the placed object
+(:mod:`graspprim.sim_collect.execute.grasp_view`; ``grasp="view"``, falling back to the rule when the view gives no
+candidate; ``grasp="learned"``: the primitive model's choice from the same candidate, and the view's rule choice is
+also executed where it differs, so both are scored on the same trials) or from paper 004's width/thickness rule
+(``grasp="rule"``, :func:`~graspprim.sim_collect.collect.rule.rule_primitive`). The hand approaches the primitive's
+pre-grasp pose (``plan_grasp``), then closes at the motor's speed one 10 ms frame at a time, asking the policy on
+every frame's group {M, T, P, A}; it stops at the first yes or at full closure (180 deg) and scores the stop with
 :func:`~graspprim.sim_collect.collect.holding.try_hold` (lift 10 cm, hold 2 s), see :func:`classify_outcome`.
 Policies run in process or, as ``service:<name>``, over a running service's WebSocket ``/v1/stop/stream``.
 """
@@ -18,7 +19,7 @@ from __future__ import annotations
 import multiprocessing
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -27,9 +28,15 @@ from graspprim.sim_collect.collect.holding import OUTCOME_CRUSH, OUTCOME_HOLD, H
 from graspprim.sim_collect.collect.rule import rule_primitive
 from graspprim.sim_collect.errors import ConfigError
 from graspprim.sim_collect.execute.cup_experiment import cup_block
-from graspprim.sim_collect.execute.grasp_view import GRASP_SOURCES, ViewGrasp, choose_grasp, view_cloud
+from graspprim.sim_collect.execute.grasp_view import (
+    GRASP_SOURCES,
+    PrimitiveChooser,
+    ViewGrasp,
+    choose_grasp,
+    view_cloud,
+)
 from graspprim.sim_collect.execute.policies import Policy, TrialContext
-from graspprim.sim_collect.execute.summary import OUTCOMES, RATE_KEYS, policy_block
+from graspprim.sim_collect.execute.summary import OUTCOMES, RATE_KEYS, policy_block, primitive_choice
 from graspprim.sim_collect.hand.config import MOTOR_ANGLE_MAX_DEG, HandConfig
 from graspprim.sim_collect.world.catalog import ObjectSpec
 from graspprim.sim_collect.world.env import GraspEnv, Randomization
@@ -55,7 +62,7 @@ class TrialResult:
         trial: trial number for this object.
         primitive: the primitive executed.
         rule_primitive: paper 004's width/thickness rule's primitive for the object.
-        grasp_source: ``view``, ``rule`` or ``fixed`` (one primitive for every object).
+        grasp_source: ``view``, ``learned``, ``rule`` or ``fixed`` (one primitive for every object).
         view_primitive: the depth view's best candidate's primitive (``None``: no view taken or no candidate).
         view_matches_rule: ``view_primitive == rule_primitive`` (``None`` without a view primitive).
         view_points: points in the depth view (0 without a view).
@@ -71,6 +78,10 @@ class TrialResult:
         time_to_grasp_s: simulated closing time from the pre-grasp pose to the stop (s).
         slip_m, lifted_m, max_squeeze_n: from the lift-and-hold (m, m, N).
         deform_rate: peak rim deform rate during the lift-and-hold for soft cups, else ``None``.
+        learned_primitive: the primitive model's choice for the view's best candidate (``None``: no chooser or
+            no candidate).
+        view_primitive_outcome: with ``grasp_source`` ``learned``, the outcome of ``view_primitive`` executed on
+            the same trial by the same policy (``outcome`` itself when the two choices agree), else ``None``.
     """
 
     policy: str
@@ -98,6 +109,8 @@ class TrialResult:
     lifted_m: float
     max_squeeze_n: float
     deform_rate: float | None
+    learned_primitive: str | None = None
+    view_primitive_outcome: str | None = None
 
 
 def trial_draw(seed: int, object_index: int, trial: int) -> Randomization:
@@ -107,7 +120,7 @@ def trial_draw(seed: int, object_index: int, trial: int) -> Randomization:
 
 def trial_view(spec: ObjectSpec, draw: Randomization, seed: int, object_index: int, trial: int,
                hand: HandConfig | None = None, service: str | None = None,
-               api_key: str | None = None) -> ViewGrasp:
+               api_key: str | None = None, chooser: PrimitiveChooser | None = None) -> ViewGrasp:
     """The grasp chosen from the depth view of trial ``trial`` of object ``object_index``.
 
     Args:
@@ -118,10 +131,12 @@ def trial_view(spec: ObjectSpec, draw: Randomization, seed: int, object_index: i
             the default hand).
         service: base URL of a running service to ask ``POST /v1/grasp``; ``None``: in process.
         api_key: the service's API key.
+        chooser: the learned primitive chooser, whose choice is recorded beside the rule's.
     """
     env = GraspEnv(spec, rule_primitive(spec, hand), hand=hand, randomization=draw)
     rng = np.random.default_rng(np.random.SeedSequence([seed, object_index, trial, 1]))
-    return choose_grasp(view_cloud(env, rng), env.probe.object_position()[:2], service=service, api_key=api_key)
+    return choose_grasp(view_cloud(env, rng), env.probe.object_position()[:2], service=service, api_key=api_key,
+                        chooser=chooser)
 
 
 def classify_outcome(result: HoldResult, hold: HoldTrial) -> str:
@@ -217,6 +232,7 @@ class _ObjectJob:
     hold: HoldTrial
     service: str | None
     api_key: str | None
+    chooser: PrimitiveChooser | None = None
 
     def run(self, k: int, spec: ObjectSpec, split: str, policies: Sequence[Policy],
             progress: Callable[[TrialResult], None] | None = None) -> list[TrialResult]:
@@ -224,14 +240,21 @@ class _ObjectJob:
         for j in range(self.trials):
             draw = trial_draw(self.seed, k, j)
             view, chosen, source = None, self.primitive, "fixed" if self.primitive else self.grasp
-            if self.primitive is None and self.grasp == "view":
+            if self.primitive is None and self.grasp in ("view", "learned"):
                 view = trial_view(spec, draw, self.seed, k, j, hand=self.hand, service=self.service,
-                                  api_key=self.api_key)
-                chosen = view.primitive  # None (no candidate): the rule's
-                source = "view" if chosen else "rule"
+                                  api_key=self.api_key, chooser=self.chooser)
+                learned = self.grasp == "learned" and view.learned_primitive is not None
+                chosen = view.learned_primitive if learned else view.primitive  # None (no candidate): the rule's
+                source = "learned" if learned else "view" if chosen else "rule"
             for policy in policies:
-                rows.append(run_trial(spec, policy, draw, primitive=chosen, hand=self.hand, hold=self.hold, trial=j,
-                                      split=split, view=view, grasp_source=source))
+                row = run_trial(spec, policy, draw, primitive=chosen, hand=self.hand, hold=self.hold, trial=j,
+                                split=split, view=view, grasp_source=source)
+                if source == "learned":  # the rule's choice on the same trial, for the comparison
+                    other = row if view.primitive == chosen else run_trial(
+                        spec, policy, draw, primitive=view.primitive, hand=self.hand, hold=self.hold, trial=j,
+                        split=split, view=view, grasp_source="view")
+                    row = replace(row, view_primitive_outcome=other.outcome)
+                rows.append(row)
                 if progress is not None:
                     progress(rows[-1])
         return rows
@@ -254,7 +277,8 @@ def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policie
                   grasp: str = "view", hand: HandConfig | None = None, hold: HoldTrial = EXECUTION_TRIAL,
                   service: str | None = None, api_key: str | None = None,
                   progress: Callable[[TrialResult], None] | None = None, workers: int = 1,
-                  policy_factory: Callable[[], list[Policy]] | None = None) -> dict[str, Any]:
+                  policy_factory: Callable[[], list[Policy]] | None = None,
+                  chooser: PrimitiveChooser | None = None) -> dict[str, Any]:
     """Run every policy on the same trials and summarise.
 
     Args:
@@ -265,25 +289,31 @@ def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policie
         policies: the policies (distinct names).
         unseen: objects the models were not trained on (reported as the ``unseen`` split).
         primitive: execute this primitive on every object (overrides ``grasp``).
-        grasp: ``view`` (the depth view's best candidate's primitive) or ``rule`` (the width/thickness rule).
+        grasp: ``view`` (the depth view's best candidate's primitive), ``learned`` (``chooser``'s choice for that
+            candidate; the view's is executed too where it differs) or ``rule`` (the width/thickness rule).
         service: base URL of a running service: the view's grasp is asked of its ``POST /v1/grasp``.
         api_key: the service's API key.
         progress: called after each policy's trial (with ``workers > 1``: as each object's trials complete).
         workers: processes executing objects in parallel (the rows and the summary are the same as with one).
         policy_factory: picklable zero-argument callable building the same policies in each worker process
             (needed with ``workers > 1``; ``policies`` then only name them).
+        chooser: the primitive model of ``grasp="learned"`` (its choice is recorded with ``grasp="view"`` too).
 
     Returns:
         ``{"config", "policies", "trials", "cups"}``: ``policies[name]`` has ``success_rate``, ``drop_rate``,
         ``crush_rate``, ``slip_rate`` (and means of stop angle, frames, time to grasp, cup deform rate, the
         view/rule primitive agreement), ``per_object`` rows, and ``seen``/``unseen`` blocks (``unseen`` is
         ``None`` without unseen objects); ``cups`` is the paper-cup block of
-        :func:`~graspprim.sim_collect.execute.cup_experiment.cup_block` (``None`` without soft cups).
+        :func:`~graspprim.sim_collect.execute.cup_experiment.cup_block` (``None`` without soft cups);
+        with ``grasp="learned"`` also ``primitive_choice``
+        (:func:`~graspprim.sim_collect.execute.summary.primitive_choice`).
     """
     if trials < 1:
         raise ConfigError(f"trials must be >= 1, got {trials}")
     if grasp not in GRASP_SOURCES:
         raise ConfigError(f"grasp must be one of {list(GRASP_SOURCES)}, got {grasp!r}")
+    if grasp == "learned" and chooser is None:
+        raise ConfigError("grasp 'learned' needs a chooser (PrimitiveChooser.find(--models DIR))")
     if not policies:
         raise ConfigError("at least one policy is needed")
     names = [p.name for p in policies]
@@ -293,7 +323,7 @@ def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policie
     if not entries:
         raise ConfigError("no objects to execute")
     job = _ObjectJob(trials=trials, seed=seed, primitive=primitive, grasp=grasp, hand=hand, hold=hold,
-                     service=service, api_key=api_key)
+                     service=service, api_key=api_key, chooser=chooser)
     per_entry: list[list[TrialResult]] = [[] for _ in entries]
     described = {p.name: p.describe() for p in policies}
     if workers <= 1:
@@ -318,7 +348,11 @@ def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policie
                                               entries, bool(unseen)) for p in policies}
     config = {"seed": seed, "trials_per_object": trials, "hold": asdict(hold), "grasp": grasp,
               "primitive": primitive or grasp, "objects": [o.name for o in objects],
-              "unseen_objects": [o.name for o in (unseen or [])], "policies": names}
+              "unseen_objects": [o.name for o in (unseen or [])], "policies": names,
+              "primitive_model": chooser.name if chooser else None}
     trial_rows = [asdict(r) for r in rows]
-    return {"config": config, "policies": summary_policies, "trials": trial_rows,
-            "cups": cup_block(trial_rows, [spec for spec, _ in entries], names)}
+    summary = {"config": config, "policies": summary_policies, "trials": trial_rows,
+               "cups": cup_block(trial_rows, [spec for spec, _ in entries], names)}
+    if grasp == "learned":
+        summary["primitive_choice"] = primitive_choice(trial_rows, names)
+    return summary

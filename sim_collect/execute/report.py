@@ -100,6 +100,27 @@ def _policy_rows(summary: dict) -> list[list[str]]:
     return rows
 
 
+def _choice_html(choice: dict | None, model: str | None) -> str:
+    """Rule versus learned primitive choice on the same trials (a ``--grasp learned`` run)."""
+    if choice is None:
+        return ""
+    rows = [[escape(name), str(c["n_trials"]), str(c["n_differ"]), _pct(c["rule_success_rate"]),
+             _pct(c["learned_success_rate"]), str(c["learned_better"]), str(c["rule_better"])]
+            for name, c in choice["policies"].items()]
+    differ = [[escape(name), escape(r["object"]) + (" (unseen)" if r["split"] == "unseen" else ""),
+               escape(", ".join(r["rule_primitives"])), escape(", ".join(r["learned_primitives"])),
+               str(r["n_trials"]), _pct(r["rule_success_rate"]), _pct(r["learned_success_rate"])]
+              for name, c in choice["policies"].items() for r in c["per_object"] if r["n_differ"]]
+    return (f"<h2>Rule vs learned primitive choice</h2><p>On the same trials and draws: the width/thickness rule's "
+            f"primitive for the view's best candidate (what <code>--grasp view</code> runs) against the primitive "
+            f"model <code>{escape(str(model))}</code>'s for the same candidate; where they differ both were executed. "
+            "Learned / rule better: trials that only that choice held.</p>"
+            + _table(["policy", "n", "choices differ", "rule success", "learned success", "learned better",
+                      "rule better"], rows)
+            + (_table(["policy", "object (choices differ)", "rule", "learned", "n", "rule success",
+                       "learned success"], differ) if differ else ""))
+
+
 def _cups_html(cups: dict | None, chart: str | None) -> str:
     if cups is None:
         return ""
@@ -146,10 +167,11 @@ figure{{display:inline-block;margin:0.5em}}figure img{{max-width:760px}}</style>
 <p>seed {cfg['seed']}, {cfg['trials_per_object']} trials per object, primitive from {escape(str(cfg['primitive']))},
 lift {cfg['hold']['lift_m']} m, hold {cfg['hold']['hold_s']} s; the same trials for every policy. A slip was lifted
 at least half the lift height before it moved {cfg['hold']['slip_tol_m'] * 1000:g} mm relative to the fingertips; a
-drop was not. "view = rule": the depth view's primitive equals the width/thickness rule's.</p>
+drop was not. "view = rule": the depth view's primitive equals the width/thickness rule's on the catalog sizes.</p>
 {_table(head, _policy_rows(summary))}
 <img src="{escape(chart)}" alt="outcome rates per policy">
 {_methods_html(summary)}
+{_choice_html(summary.get("primitive_choice"), cfg.get("primitive_model"))}
 {_cups_html(summary['cups'], cup_chart)}
 <h2>Per object (success / slip / drop / crush) [executed primitive]</h2>{_table(obj_head, obj_rows)}
 {_frames_html(frames)}

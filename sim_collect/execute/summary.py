@@ -1,12 +1,15 @@
-"""The summary blocks of a closed-loop run: outcome rates per policy, per object and per seen/unseen split."""
+"""The summary blocks of a closed-loop run: outcome rates per policy, per object and per seen/unseen split, and the
+rule-versus-learned primitive choice on the same trials."""
 
 from __future__ import annotations
 
+from collections import Counter
 from typing import Any
 
 import numpy as np
 
-__all__ = ["OUTCOMES", "RATE_KEYS", "best_per_category", "category_table", "policy_block", "rates"]
+__all__ = ["OUTCOMES", "RATE_KEYS", "best_per_category", "category_table", "policy_block", "primitive_choice",
+           "rates"]
 
 #: Outcome names of a trial.
 OUTCOMES = ("success", "drop", "slip", "crush")
@@ -97,3 +100,51 @@ def best_per_category(table: list[dict[str, Any]]) -> dict[str, str | None]:
         best[category] = (max(rows, key=lambda r: (r["success_rate"], -r["crush_rate"]))["method"]
                           if rows else None)
     return best
+
+
+def _choice_rates(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    n = len(rows)
+    rule_ok = [t["view_primitive_outcome"] == "success" for t in rows]
+    learned_ok = [t["outcome"] == "success" for t in rows]
+    return {"n_trials": n, "n_differ": sum(t["learned_primitive"] != t["view_primitive"] for t in rows),
+            "rule_success_rate": sum(rule_ok) / n, "learned_success_rate": sum(learned_ok) / n,
+            "learned_better": sum(b and not a for a, b in zip(rule_ok, learned_ok, strict=True)),
+            "rule_better": sum(a and not b for a, b in zip(rule_ok, learned_ok, strict=True))}
+
+
+def primitive_choice(trials: list[dict[str, Any]], policies: list[str]) -> dict[str, Any] | None:
+    """Rule versus learned primitive choice on the same trials, per policy (a ``grasp="learned"`` run).
+
+    Both choices come from the same depth view's best candidate: the *rule* is paper 004's width/thickness rule
+    (``view_primitive``, what ``--grasp view`` executes), the *learned* one the primitive model's
+    (``learned_primitive``). Each trial was executed with the learned choice (``outcome``) and, where the two
+    differ, again with the rule's under the same draw (``view_primitive_outcome``; the same outcome where they
+    agree), so the difference of the two success rates is the chooser's gain on exactly these trials.
+
+    Args:
+        trials: the run's trial rows (``TrialResult`` as dicts); rows without ``view_primitive_outcome`` (no view
+            candidate, planners) are left out.
+        policies: the policies to report, in order.
+
+    Returns:
+        ``{"policies": {name: {...}}}`` (``None`` when no row has both choices): per policy ``n_trials``,
+        ``n_differ`` (trials where the choices differ), ``rule_success_rate``, ``learned_success_rate``,
+        ``learned_better`` / ``rule_better`` (trials only that choice held) and ``per_object`` rows with the same
+        keys plus ``object``, ``split``, ``rule_primitives`` and ``learned_primitives`` (choice -> trials).
+    """
+    paired = [t for t in trials if t.get("view_primitive_outcome") is not None]
+    if not paired:
+        return None
+    out = {}
+    for name in policies:
+        rows = [t for t in paired if t["policy"] == name]
+        if not rows:
+            continue
+        per_object = []
+        for obj, split in dict.fromkeys((t["object"], t["split"]) for t in rows):
+            sub = [t for t in rows if t["object"] == obj and t["split"] == split]
+            per_object.append({"object": obj, "split": split, **_choice_rates(sub),
+                               "rule_primitives": dict(Counter(t["view_primitive"] for t in sub)),
+                               "learned_primitives": dict(Counter(t["learned_primitive"] for t in sub))})
+        out[name] = {**_choice_rates(rows), "per_object": per_object}
+    return {"policies": out}
