@@ -7,7 +7,8 @@ For each object and trial of the run, in one process, interleaved so that machin
   to the policy's stop, lift 10 cm, hold 2 s, score) with ``first-contact`` and ``never`` (closes to 180 deg:
   the longest closing; a trial that drops early is short, so the ratios use it as the reference);
 * each planner's trial: :func:`~graspprim.sim_collect.execute.planner_trial.run_planner_trial` (the same view,
-  perception, the planner, build the fingertip gripper, approach, close, the same lift and hold, score).
+  perception, 003's silhouettes of the trial's scene, the planner, build the fingertip gripper, approach, close,
+  the same lift and hold, score).
 
 Usage::
 
@@ -32,7 +33,7 @@ from graspprim.sim_collect.execute.policies import make_policy
 from graspprim.sim_collect.world.catalog import load_catalog
 
 DEFAULT_OBJECTS = ["tissue_box", "water_bottle", "apple", "pen", "paper_cup_70", "gamepad", "towel", "book"]
-PLANNERS = ["stability-ga", "three-finger"]
+PLANNERS = ["stability-ga", "three-finger", "floating-visual"]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -47,7 +48,8 @@ def main(argv: list[str] | None = None) -> None:
     catalog = load_catalog()
     index = {o.name: k for k, o in enumerate(catalog)}
     policies = [make_policy(p) for p in args.hand_policies]
-    run_planner_trial(catalog[index[args.objects[0]]], PLANNERS[0], trial_draw(0, 0, 0), 0, 0, 0)  # warm imports
+    for planner in PLANNERS:  # warm every planner's imports (open3d, the EGL renderer), as the soft hand's are
+        run_planner_trial(catalog[index[args.objects[0]]], planner, trial_draw(0, 0, 0), 0, 0, 0)
     rows = []
     for name in args.objects:
         spec, k = catalog[index[name]], index[name]

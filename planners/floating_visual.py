@@ -30,8 +30,8 @@ from graspprim.planners.quality import quality_indices
 from graspprim.planners.registry import register
 from graspprim.planners.visual_hull import (
     View,
+    VisualHull,
     bounding_planes,
-    in_visual_hull,
     polyhedron_vertices,
     preshape_ellipsoid,
     render_silhouettes,
@@ -131,6 +131,11 @@ class ElasticNet:
         return n
 
 
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors: np.cross's arithmetic without its per-call overhead (the planner's hot loop)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 class LocalGraspPlanner:
     """Force-field motion of the fingertips on the current net (Sec. V, eq. 5)."""
 
@@ -145,14 +150,14 @@ class LocalGraspPlanner:
     def _pos(self, f):
         return self.net.x[self.net.grid_idx[f]]
 
-    def forces(self, normals: np.ndarray) -> np.ndarray:
-        """Tangential forces f' (n_f, 3) of eq. 5 at the current contacts."""
+    def forces(self, normals: np.ndarray, fingers: list[int] | None = None) -> np.ndarray:
+        """Tangential forces f' (len(fingers), 3) of eq. 5 on ``fingers`` (default all) at the current contacts."""
         p, L = self.p, self.L
         P = np.array([self._pos(f) for f in self.fingers])
         cp = P.mean(axis=0)
         _, _, vt = np.linalg.svd(P - cp)
         nrm = vt[2]
-        turn = sum(np.cross(P[i] - cp, P[(i + 1) % len(P)] - cp) for i in range(len(P)))
+        turn = sum(_cross3(P[i] - cp, P[(i + 1) % len(P)] - cp) for i in range(len(P)))
         if turn @ nrm < 0:  # SVD's sign is arbitrary: orient the plane so the finger order is counter-clockwise
             nrm = -nrm
         proj = P - np.outer((P - cp) @ nrm, nrm)
@@ -160,11 +165,11 @@ class LocalGraspPlanner:
         cm_proj = cm - ((cm - cp) @ nrm) * nrm
         out = []
         nf = len(P)
-        for i in range(nf):
+        for i in range(nf) if fingers is None else fingers:
             j = (i + 1) % nf
             ri, rj = P[i] - cp, P[j] - cp
-            ang = math.atan2(np.cross(ri, rj) @ nrm, ri @ rj) % (2 * math.pi)
-            t = np.cross(nrm, ri)
+            ang = math.atan2(_cross3(ri, rj) @ nrm, ri @ rj) % (2 * math.pi)
+            t = _cross3(nrm, ri)
             t /= max(np.linalg.norm(t), 1e-12)
             f = p.k_n * (proj[i] - P[i]) / L + p.k_cm * (cm - cm_proj) / L
             f = f + p.k_e * (ang - 2 * math.pi / nf) * t + p.k_a * ri / max(np.linalg.norm(ri), 1e-12)
@@ -193,7 +198,7 @@ class LocalGraspPlanner:
         self.via_points.append((self.net.x[idx].copy(), normals[idx].copy()))
         moved, n = False, self.net.n
         for k in range(len(self.fingers)):
-            f = self.forces(normals)[k]
+            f = self.forces(normals, [k])[0]
             j, i = self.fingers[k]
             if np.linalg.norm(f) <= self.p.threshold:
                 continue
@@ -269,7 +274,8 @@ def run_floating_visual(spec, p: FloatingVisualParams, views: list[View] | None 
     L = float(semi.max())  # the major semi-axis, whatever the polar axis
     net = ElasticNet(c, axes, semi, p.grid)
     planner = LocalGraspPlanner(net, p, L)
-    inside = in_visual_hull(views, net.x, support)
+    hull = VisualHull(views, support)
+    inside = hull.contains(net.x)
     alpha = np.ones(len(net.x))
     crossings = np.zeros(len(net.x), dtype=int)
     steps = 0
@@ -283,7 +289,7 @@ def run_floating_visual(spec, p: FloatingVisualParams, views: list[View] | None 
         net.v = (net.v + p.dt / p.mass * F) / (1.0 + p.dt * p.damping / p.mass)
         net.v[~active] = 0.0
         net.x = net.x + p.dt * net.v
-        now = in_visual_hull(views, net.x, support)
+        now = hull.contains(net.x)
         flip = now != inside
         alpha[flip] *= -p.eps
         crossings[flip] += 1

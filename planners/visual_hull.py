@@ -63,18 +63,6 @@ class View:
     width: float
     mask: np.ndarray
 
-    def project(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Pixel (col, row) floats of world points X (n, 3) and a flag for points in front of the camera."""
-        rel = X - self.pos
-        zc = rel @ self.forward
-        xn = (rel @ self.right) * self.near / np.where(zc > 1e-9, zc, 1e-9)
-        yn = (rel @ self.up) * self.near / np.where(zc > 1e-9, zc, 1e-9)
-        H, W = self.mask.shape
-        col = ((xn - self.center) / self.width + 1.0) / 2.0 * W - 0.5
-        half_h, mid = (self.top - self.bottom) / 2.0, (self.top + self.bottom) / 2.0
-        row = (1.0 - (yn - mid) / half_h) / 2.0 * H - 0.5
-        return col, row, zc > 1e-9
-
     def ray(self, col: float, row: float) -> np.ndarray:
         """Unit viewing direction (3,) through pixel coordinates (col, row)."""
         H, W = self.mask.shape
@@ -82,16 +70,6 @@ class View:
         yn = (self.top + self.bottom) / 2.0 + (1.0 - (row + 0.5) / H * 2.0) * (self.top - self.bottom) / 2.0
         d = self.near * self.forward + xn * self.right + yn * self.up
         return d / np.linalg.norm(d)
-
-    def inside(self, X: np.ndarray) -> np.ndarray:
-        """True for points (n, 3) whose projection falls on the silhouette."""
-        col, row, front = self.project(X)
-        H, W = self.mask.shape
-        c, r = np.round(col).astype(int), np.round(row).astype(int)
-        ok = front & (c >= 0) & (c < W) & (r >= 0) & (r < H)
-        out = np.zeros(len(X), dtype=bool)
-        out[ok] = self.mask[r[ok], c[ok]]
-        return out
 
 
 def view_directions(n: int, z_min: float = -1.0, z_max: float = 1.0) -> np.ndarray:
@@ -104,19 +82,8 @@ def view_directions(n: int, z_min: float = -1.0, z_max: float = 1.0) -> np.ndarr
     return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
 
 
-def render_views(model, data, lookat: np.ndarray, distance: float, directions: np.ndarray,
-                 is_object: Callable[[np.ndarray], np.ndarray], width: int = 160,
-                 height: int = 120) -> list[View]:
-    """Calibrated segmentation silhouettes of a compiled MuJoCo scene, one per camera direction.
-
-    Args:
-        model, data: the scene (``mujoco.MjModel``/``MjData``, forward-computed); world frame, m.
-        lookat: point every camera aims at, shape (3,) (m).
-        distance: camera distance from ``lookat`` (m).
-        directions: unit vectors from ``lookat`` towards the cameras, shape (n, 3).
-        is_object: segmentation image (H, W, 2) of (object id, object type), -1 for background -> silhouette
-            mask (H, W) bool.
-        width, height: image size (px).
+def make_renderer(model, width: int = 160, height: int = 120):
+    """A ``mujoco.Renderer`` (width x height px) of ``model``; close it when done.
 
     Raises:
         PlannerError: MuJoCo cannot create a rendering context (set MUJOCO_GL=egl or osmesa).
@@ -124,33 +91,48 @@ def render_views(model, data, lookat: np.ndarray, distance: float, directions: n
     import mujoco
 
     try:
-        renderer = mujoco.Renderer(model, height, width)
+        return mujoco.Renderer(model, height, width)
     except Exception as exc:  # noqa: BLE001 - any GL failure
         raise PlannerError(f"MuJoCo rendering unavailable ({exc}); set MUJOCO_GL=egl or osmesa") from exc
+
+
+def render_views(renderer, data, lookat: np.ndarray, distance: float, directions: np.ndarray,
+                 is_object: Callable[[np.ndarray], np.ndarray]) -> list[View]:
+    """Calibrated segmentation silhouettes of a compiled MuJoCo scene, one per camera direction.
+
+    Args:
+        renderer: a :func:`make_renderer` of the scene's model (its image size is the views').
+        data: the scene's ``mujoco.MjData``, forward-computed; world frame, m.
+        lookat: point every camera aims at, shape (3,) (m).
+        distance: camera distance from ``lookat`` (m).
+        directions: unit vectors from ``lookat`` towards the cameras, shape (n, 3).
+        is_object: segmentation image (H, W, 2) of (object id, object type), -1 for background -> silhouette
+            mask (H, W) bool.
+    """
+    import mujoco
+
     views = []
-    try:
-        renderer.enable_segmentation_rendering()
-        opt = mujoco.MjvOption()
-        cam = mujoco.MjvCamera()
-        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-        cam.lookat[:] = lookat
-        cam.distance = distance
-        for d in directions:
-            cam.azimuth = math.degrees(math.atan2(-d[1], -d[0]))
-            cam.elevation = math.degrees(math.asin(-np.clip(d[2], -0.999, 0.999)))
-            renderer.update_scene(data, cam, scene_option=opt)
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
-            img = renderer.render()
-            gl, gl1 = renderer.scene.camera[0], renderer.scene.camera[1]
-            fwd, up = np.array(gl.forward, float), np.array(gl.up, float)
-            pos = (np.array(gl.pos, float) + np.array(gl1.pos, float)) / 2.0  # mono = mean of the two eyes
-            # MuJoCo leaves frustum_width = 0 for perspective cameras and derives it from the aspect ratio
-            half_w = float(gl.frustum_width) or (gl.frustum_top - gl.frustum_bottom) / 2.0 * width / height
-            views.append(View(pos, fwd, up, np.cross(fwd, up), float(gl.frustum_near),
-                              float(gl.frustum_top), float(gl.frustum_bottom), float(gl.frustum_center),
-                              half_w, np.asarray(is_object(img), dtype=bool)))
-    finally:
-        renderer.close()
+    renderer.enable_segmentation_rendering()
+    opt = mujoco.MjvOption()
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = lookat
+    cam.distance = distance
+    for d in directions:
+        cam.azimuth = math.degrees(math.atan2(-d[1], -d[0]))
+        cam.elevation = math.degrees(math.asin(-np.clip(d[2], -0.999, 0.999)))
+        renderer.update_scene(data, cam, scene_option=opt)
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        img = renderer.render()
+        gl, gl1 = renderer.scene.camera[0], renderer.scene.camera[1]
+        fwd, up = np.array(gl.forward, float), np.array(gl.up, float)
+        pos = (np.array(gl.pos, float) + np.array(gl1.pos, float)) / 2.0  # mono = mean of the two eyes
+        # MuJoCo leaves frustum_width = 0 for perspective cameras and derives it from the aspect ratio
+        half_w = float(gl.frustum_width) or ((gl.frustum_top - gl.frustum_bottom) / 2.0 * renderer.width
+                                             / renderer.height)
+        views.append(View(pos, fwd, up, np.cross(fwd, up), float(gl.frustum_near), float(gl.frustum_top),
+                          float(gl.frustum_bottom), float(gl.frustum_center), half_w,
+                          np.asarray(is_object(img), dtype=bool)))
     return views
 
 
@@ -166,8 +148,12 @@ def render_silhouettes(spec, n_views: int = 13, width: int = 160, height: int = 
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     radius = 0.5 * float(np.linalg.norm(spec.extents()))
-    views = render_views(model, data, np.zeros(3), 4.0 * radius, view_directions(n_views),
-                         lambda seg: seg[..., 0] >= 0, width, height)
+    renderer = make_renderer(model, width, height)
+    try:
+        views = render_views(renderer, data, np.zeros(3), 4.0 * radius, view_directions(n_views),
+                             lambda seg: seg[..., 0] >= 0)
+    finally:
+        renderer.close()
     if not any(v.mask.any() for v in views):
         raise PlannerError(f"object {spec.name!r} is invisible in every view")
     return views
@@ -210,15 +196,40 @@ def polyhedron_vertices(A: np.ndarray, d: np.ndarray) -> np.ndarray:
     return verts
 
 
-def in_visual_hull(views: list[View], X: np.ndarray, support: tuple[np.ndarray, np.ndarray] | None = None):
-    """True for points X (n, 3) seen on every silhouette and inside the ``support`` half-spaces A x <= d
-    (A (m, 3), d (m,); e.g. above the table top, which the cameras cannot see past)."""
-    inside = np.ones(len(X), dtype=bool)
-    for v in views:
-        inside &= v.inside(X)
-    if support is not None:
-        inside &= np.all(X @ support[0].T <= support[1], axis=1)
-    return inside
+class VisualHull:
+    """The silhouettes' visual hull, cut by known support half-spaces: all views tested at once.
+
+    Args:
+        views: calibrated silhouettes of one size (H, W).
+        support: half-spaces A x <= d (A (m, 3), d (m,)) the object lies in (e.g. above the table top, which the
+            cameras cannot see past); None: none.
+    """
+
+    def __init__(self, views: list[View], support: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        stack = lambda name: np.array([getattr(v, name) for v in views], dtype=float)  # noqa: E731
+        self.pos, self.forward, self.right, self.up = (stack(n) for n in ("pos", "forward", "right", "up"))
+        self.near, self.center, self.width = (stack(n)[:, None] for n in ("near", "center", "width"))
+        top, bottom = stack("top")[:, None], stack("bottom")[:, None]
+        self.half_h, self.mid = (top - bottom) / 2.0, (top + bottom) / 2.0
+        self.masks = np.stack([v.mask for v in views])  # (V, H, W)
+        self.support = support
+
+    def contains(self, X: np.ndarray) -> np.ndarray:
+        """True for points X (n, 3) in front of every camera, projecting on every silhouette, inside the support."""
+        rel = X[None, :, :] - self.pos[:, None, :]  # (V, n, 3)
+        zc = np.einsum("vnk,vk->vn", rel, self.forward)
+        z = np.where(zc > 1e-9, zc, 1e-9)
+        xn = np.einsum("vnk,vk->vn", rel, self.right) * self.near / z
+        yn = np.einsum("vnk,vk->vn", rel, self.up) * self.near / z
+        _, H, W = self.masks.shape
+        c = np.round(((xn - self.center) / self.width + 1.0) / 2.0 * W - 0.5).astype(int)  # pixel column
+        r = np.round((1.0 - (yn - self.mid) / self.half_h) / 2.0 * H - 0.5).astype(int)  # pixel row
+        ok = (zc > 1e-9) & (c >= 0) & (c < W) & (r >= 0) & (r < H)
+        seen = self.masks[np.arange(len(self.masks))[:, None], np.clip(r, 0, H - 1), np.clip(c, 0, W - 1)]
+        inside = np.all(ok & seen, axis=0)
+        if self.support is not None:
+            inside &= np.all(X @ self.support[0].T <= self.support[1], axis=1)
+        return inside
 
 
 def triangulate_centre(views: list[View]) -> np.ndarray:

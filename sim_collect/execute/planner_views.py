@@ -17,12 +17,13 @@ import mujoco
 import numpy as np
 
 from graspprim.planners.floating_visual import FloatingVisualParams
-from graspprim.planners.visual_hull import View, render_views, view_directions
+from graspprim.planners.visual_hull import View, make_renderer, render_views, view_directions
 from graspprim.sim_collect.execute.planner_gripper import object_scene_xml
 from graspprim.sim_collect.execute.planner_plans import PerceivedObject, scene_options
 from graspprim.sim_collect.hand.config import HandConfig
 from graspprim.sim_collect.world.catalog import ObjectSpec
 from graspprim.sim_collect.world.env import Randomization
+from graspprim.sim_collect.world.scene import SceneOptions
 
 __all__ = ["ELEVATION_DEG", "N_VIEWS", "TABLE_SUPPORT", "trial_silhouettes"]
 
@@ -46,16 +47,38 @@ def trial_silhouettes(spec: ObjectSpec, draw: Randomization, obj: PerceivedObjec
         n_views: cameras on the band.
         width, height: image size (px).
     """
-    model = mujoco.MjModel.from_xml_string(object_scene_xml(spec, scene_options(draw), hand))
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    table = model.geom("table").id
+    renderer, data = _placed_scene(spec, draw, hand, width, height)
+    table = data.model.geom("table").id
 
     def on_the_table(seg: np.ndarray) -> np.ndarray:
-        is_table = (seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM) & (seg[..., 0] == table)
+        is_table = (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & (seg[..., 0] == table)  # int: a fast compare
         return (seg[..., 0] >= 0) & ~is_table
 
     z_min, z_max = (math.sin(math.radians(e)) for e in ELEVATION_DEG)
     radius = 0.5 * float(np.linalg.norm(obj.extents))
-    return render_views(model, data, obj.centre_world, 4.0 * radius, view_directions(n_views, z_min, z_max),
-                        on_the_table, width, height)
+    return render_views(renderer, data, obj.centre_world, 4.0 * radius, view_directions(n_views, z_min, z_max),
+                        on_the_table)
+
+
+#: The last object's scene and renderer: a rendering context costs ~1 s to make, 13 renders ~0.1 s.
+_KEPT: dict = {}
+
+
+def _placed_scene(spec: ObjectSpec, draw: Randomization, hand: HandConfig | None, width: int, height: int):
+    """A renderer of the trial's scene and its forward-computed MjData, the object placed as ``draw`` says.
+
+    The trials of one object share a scene structure (only poses, masses and frictions differ), so the renderer
+    of the previous trial's model is kept and the new trial's poses (``body_pos``, ``body_quat``, ``qpos0``) are
+    copied into that model.
+    """
+    trial = mujoco.MjModel.from_xml_string(object_scene_xml(spec, scene_options(draw), hand))
+    key = (object_scene_xml(spec, SceneOptions(), hand), width, height)  # the same object and hand
+    if _KEPT.get("key") != key:
+        if "renderer" in _KEPT:
+            _KEPT["renderer"].close()
+        _KEPT.update(key=key, model=trial, renderer=make_renderer(trial, width, height))
+    model = _KEPT["model"]
+    model.body_pos[:], model.body_quat[:], model.qpos0[:] = trial.body_pos, trial.body_quat, trial.qpos0
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    return _KEPT["renderer"], data

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from graspprim.planners.visual_hull import in_visual_hull
+from graspprim.planners.visual_hull import VisualHull
 from graspprim.sim_collect.execute.planner_plans import perceive, plan_fingertips
 from graspprim.sim_collect.execute.planner_views import TABLE_SUPPORT, trial_silhouettes
 from graspprim.sim_collect.world.catalog import ObjectSpec
@@ -28,7 +28,7 @@ def test_the_hull_is_the_placed_objects(moved_box):
     # a grid over the table around the object: the hull holds the box as placed, and little more
     g = np.stack(np.meshgrid(*(np.linspace(-0.08, 0.08, 41),) * 2, np.linspace(-0.01, 0.09, 26), indexing="ij"),
                  -1).reshape(-1, 3) + [0.03, -0.02, 0.0]
-    inside = in_visual_hull(views, g, TABLE_SUPPORT)
+    inside = VisualHull(views, TABLE_SUPPORT).contains(g)
     yaw = np.radians(30.0)
     R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
     local = (g[:, :2] - draw.object_offset_xy) @ R  # box frame
@@ -53,3 +53,15 @@ def test_the_grasp_surrounds_the_placed_object_at_mid_height(moved_box):
     assert plan.forces_n.mean() == pytest.approx(2.0) and np.all(plan.forces_n > 0)
     # the planned forces balance in the horizontal plane (paper 003 gives none: ours)
     assert np.linalg.norm((plan.forces_n[:, None] * plan.normals_world)[:, :2].sum(axis=0)) < 1e-9
+
+
+def test_the_renderer_kept_between_trials_sees_the_new_placement(moved_box):
+    other = Randomization(object_offset_xy=(-0.02, 0.01), object_yaw_deg=-15.0)
+    obj, _ = perceive(BOX, other, 0, 0, 0)
+    kept = trial_silhouettes(BOX, other, obj)  # the renderer of moved_box's trial, the new poses copied in
+    cylinder = ObjectSpec("test_cylinder", "cylinder", "cylinder", {"radius": 0.03, "height": 0.10}, mass=0.1,
+                          friction=0.5)
+    trial_silhouettes(cylinder, other, obj)  # another object: a new scene and renderer
+    fresh = trial_silhouettes(BOX, other, obj)
+    assert all(np.array_equal(a.mask, b.mask) for a, b in zip(kept, fresh, strict=True))
+    assert not all(np.array_equal(a.mask, b.mask) for a, b in zip(kept, moved_box[2], strict=True))
