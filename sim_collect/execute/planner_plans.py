@@ -17,8 +17,8 @@ the catalog: sizes, pose and shape come from the view. Each planner gets that bo
 * ``floating-visual`` (paper 003): the visual hull of the trial's own MuJoCo silhouettes
   (:mod:`~graspprim.sim_collect.execute.planner_views`, cameras aimed at the perceived box, the table top
   bounding the object from below), its preshape ellipsoid, elastic net and local planner with the hand
-  approaching from above (the net's polar axis the ellipsoid axis nearest the vertical), 3 fingertips on the
-  planned net points along the net's inward normals. Paper 003 plans no force: the fingertips share
+  approaching from above (the vertical imposed as the preshape's first axis, the net's polar axis), 3 fingertips
+  on the planned net points along the net's inward normals. Paper 003 plans no force: the fingertips share
   :data:`FV_FORCE_N` on average, balanced along the planned normals; point contacts with friction.
 * ``flat-object`` (paper 001): a lateral grasp of a flat object lying on a table, thumb slid under an edge.
   It does not apply to an object that is not flat and lying (the row says why); for one that is, its
@@ -53,7 +53,7 @@ EXECUTABLE_PLANNERS = ("stability-ga", "three-finger", "floating-visual", "flat-
 #: Planners that plan on the trial's silhouettes (pass them to :func:`plan_fingertips`).
 VIEW_PLANNERS = ("floating-visual",)
 #: Paper 003's fingertips: mean normal force (N). The paper plans none; 2 N lets 3 fingertips at mu 0.5 carry
-#: 3 N, the weight of the heaviest catalog object bar the book, and stays near the soft hand's oracle squeeze.
+#: 3 N (a 0.3 kg object) and stays near the soft hand's oracle squeeze (1.8 N on average).
 FV_FORCE_N = 2.0
 #: Paper 002's finger: Shore A hardness and the pressure it is driven at (the PCU-SMN controller's top, kPa).
 GA_SHORE = 50
@@ -215,7 +215,7 @@ def _three_finger(obj: PerceivedObject, cfg: FingertipGripperConfig) -> PlannedG
                                           "semi_axes_m": [rx, ry, rz], "force_source": "000 nominal F, balanced"})
 
 
-def _floating_visual(obj: PerceivedObject, cfg: FingertipGripperConfig, views) -> PlannedGrasp:
+def _floating_visual(obj: PerceivedObject, cfg: FingertipGripperConfig, views: list) -> PlannedGrasp:
     from graspprim.planners import get_planner
     from graspprim.planners.errors import PlannerError
     from graspprim.planners.floating_visual import run_floating_visual
