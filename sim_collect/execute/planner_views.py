@@ -4,9 +4,10 @@ The trial's table-and-placed-object scene (:func:`~graspprim.sim_collect.execute
 with the trial's randomisation, no hand) is rendered by MuJoCo's segmentation renderer from
 :data:`N_VIEWS` cameras on a band above the table (:data:`ELEVATION_DEG`), aimed at the object box perceived in
 the trial's depth view and kept at 4x its bounding radius, as paper 003's preshaping views are. A silhouette is
-every pixel showing something on the table (the object, and the stand of a standing flat object, which a camera
-cannot tell from it); the table and the background are not. Cameras stay above the table, so the planner is
-told the table top bounds the object from below (:data:`TABLE_SUPPORT`).
+the segmented object, as in the soft hand's depth view: the pixels of the object's geoms (or the paper cup's
+shell), not the table's, nor the stand's of a standing flat object (whose slot hides the object's foot: the
+hull is the part the fingers can reach). Cameras stay above the table, so the planner is told the table top
+bounds the object from below (:data:`TABLE_SUPPORT`).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from graspprim.sim_collect.execute.planner_plans import PerceivedObject, scene_o
 from graspprim.sim_collect.hand.config import HandConfig
 from graspprim.sim_collect.world.catalog import ObjectSpec
 from graspprim.sim_collect.world.env import Randomization
-from graspprim.sim_collect.world.scene import SceneOptions
+from graspprim.sim_collect.world.scene import OBJECT_BODY, SceneOptions
 
 __all__ = ["ELEVATION_DEG", "N_VIEWS", "TABLE_SUPPORT", "trial_silhouettes"]
 
@@ -48,16 +49,17 @@ def trial_silhouettes(spec: ObjectSpec, draw: Randomization, obj: PerceivedObjec
         width, height: image size (px).
     """
     renderer, data = _placed_scene(spec, draw, hand, width, height)
-    table = data.model.geom("table").id
+    m = data.model
+    geoms = np.flatnonzero(m.body_rootid[m.geom_bodyid] == m.body(OBJECT_BODY).id)  # the object's, not the stand's
 
-    def on_the_table(seg: np.ndarray) -> np.ndarray:
-        is_table = (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & (seg[..., 0] == table)  # int: a fast compare
-        return (seg[..., 0] >= 0) & ~is_table
+    def the_object(seg: np.ndarray) -> np.ndarray:  # the types as ints: comparing with the enum is ~100x slower
+        geom = (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & np.isin(seg[..., 0], geoms)
+        return geom | (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_FLEX))  # the paper cup's shell
 
     z_min, z_max = (math.sin(math.radians(e)) for e in ELEVATION_DEG)
     radius = 0.5 * float(np.linalg.norm(obj.extents))
     return render_views(renderer, data, obj.centre_world, 4.0 * radius, view_directions(n_views, z_min, z_max),
-                        on_the_table)
+                        the_object)
 
 
 #: The last object's scene and renderer: a rendering context costs ~1 s to make, 13 renders ~0.1 s.

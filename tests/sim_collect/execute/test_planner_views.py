@@ -65,3 +65,20 @@ def test_the_renderer_kept_between_trials_sees_the_new_placement(moved_box):
     fresh = trial_silhouettes(BOX, other, obj)
     assert all(np.array_equal(a.mask, b.mask) for a, b in zip(kept, fresh, strict=True))
     assert not all(np.array_equal(a.mask, b.mask) for a, b in zip(kept, moved_box[2], strict=True))
+
+
+def test_a_stands_blocks_are_not_part_of_the_hull():
+    from graspprim.sim_collect.hand.config import HandConfig
+    from graspprim.sim_collect.world.catalog import load_catalog
+    from graspprim.sim_collect.world.scene import needs_slot, support_height
+
+    phone = next(o for o in load_catalog() if o.name == "phone")
+    assert needs_slot(phone)  # it stands on two slotted blocks, raised by their height
+    draw = Randomization()
+    obj, _ = perceive(phone, draw, 0, 0, 0)
+    hull = VisualHull(trial_silhouettes(phone, draw, obj), TABLE_SUPPORT)
+    h, bx = support_height(phone, HandConfig()), phone.extents()[0] / 2 - 0.012
+    blocks = np.array([[-bx, 0.0, h / 2], [bx, 0.0, h / 2]])  # the blocks' centres, under the phone's ends
+    above = np.array([[-bx, 0.0, h + 0.03], [bx, 0.0, h + 0.03], [0.0, 0.0, h + 0.035]])  # in the phone
+    assert not hull.contains(blocks).any()  # the silhouettes are the segmented phone, not the stand
+    assert hull.contains(above).all()
