@@ -13,7 +13,8 @@ Stop models (``dt, rf, hgb, logreg, temporal``) train on every paper-style group
 design matrix of :mod:`graspprim.models.features`. With ``--target hold`` they train on hold-ability
 (``outcome == 1``) instead, the card's task is ``hold``, and its ``decision_threshold`` is the tau chosen by
 inner episode-grouped CV on the whole training set (:func:`graspprim.models.evaluation.hold_policy.tune_tau`): a service
-stops at the first group with ``predict_proba(X)[:, 1] >= decision_threshold``. ``primitive`` trains the
+streaming one execution stops once ``predict_proba(X)[:, 1] >= decision_threshold`` has held for the card's
+``decision_confirm_frames`` consecutive moments. ``primitive`` trains the
 primitive-choice tree of :mod:`graspprim.models.primitive` on a ``--primitive-mix all`` dataset with geometry.
 The folder gets ``model.skops`` and ``model_card.json`` (:mod:`graspprim.models.card`), including a cheap
 grouped CV summary unless ``--cv-folds 0``. ``--inputs paper+load`` adds the servo load (see
@@ -96,6 +97,7 @@ def _train_hold(datasets: list[Path], model: str, seed: int, history: int, cv_fo
     from graspprim.models.evaluation.card_cv import grouped_cv_summary
     from graspprim.models.evaluation.cv import episode_folds
     from graspprim.models.evaluation.hold_policy import (
+        CONFIRM_FRAMES,
         POLICY,
         TAU_GRID,
         cross_val_hold,
@@ -133,10 +135,10 @@ def _train_hold(datasets: list[Path], model: str, seed: int, history: int, cv_fo
     common = _card_common(model, inputs, history, groups, datasets)
     extra = {**common["extra"],
              "label": "hold-ability: outcome == 1 (stopping at this group holds)",
-             "decision_threshold": tau, "decision_rule": POLICY,
+             "decision_threshold": tau, "decision_confirm_frames": CONFIRM_FRAMES, "decision_rule": POLICY,
              "threshold_tuning": {"grid": list(TAU_GRID), "inner_folds": inner_folds, "seed": seed,
-                                  "objective": "stop-at-first-positive hold rate on inner episode-grouped folds "
-                                               "of the whole training set"}}
+                                  "objective": "hold rate of the confirmed policy on inner episode-grouped "
+                                               "folds of the whole training set"}}
     card = build_card(task="hold", model=model, estimator=estimator, features=common["features"], history=history,
                       dataset=None, n_rows=len(y), n_positives=n_pos, fit_seconds=fit_s, seed=seed, cv=cv,
                       extra=extra, inputs=inputs, datasets=common["datasets"])

@@ -60,13 +60,19 @@ class History:
     the groups before it, exactly as in training. The state compared is the paper's ``{M, T, P, A_bin}`` (the
     first :data:`_GROUP_KEY` features): the servo load of a ``paper+load`` row changes every moment, but a group
     is keyed without it, and the entry kept for a group holds its first moment's load, as ``groups_view``
-    does.
+    does. It also counts the consecutive moments a hold-ability model has said yes (:meth:`confirm`).
     """
 
-    __slots__ = ("groups",)
+    __slots__ = ("groups", "positive_run")
 
     def __init__(self) -> None:
         self.groups: deque[list[float]] = deque(maxlen=MAX_HISTORY)
+        self.positive_run = 0
+
+    def confirm(self, positive: bool, frames: int) -> bool:
+        """Count ``positive`` into the run of consecutive yes moments; True once the run has ``frames``."""
+        self.positive_run = self.positive_run + 1 if positive else 0
+        return self.positive_run >= frames
 
     def row(self, current: list[float], k: int) -> list[float]:
         """Design-matrix row: ``current`` then lags 1..k (each the group's features + valid flag, zeros when
@@ -171,6 +177,12 @@ class LoadedModel:
             return self.compiled.decide(g[0], g[1], g[2], g[3])
         return self.compiled.decide(g[0], g[1], g[2], g[3], load_bin(load))
 
+    @property
+    def confirm_frames(self) -> int:
+        """Consecutive yes moments a hold model waits for in one execution (the card's
+        ``decision_confirm_frames``; 1 for stop models and cards written before confirmations)."""
+        return int(self.card.get("decision_confirm_frames", 1)) if self.task == "hold" else 1
+
     def _threshold(self) -> float:
         if self.task == "hold":  # P(hold) >= the tau tuned in training (graspprim train --target hold)
             return float(self.card["decision_threshold"])
@@ -180,21 +192,27 @@ class LoadedModel:
                field: str = "body.load_nm") -> tuple[bool, float]:
         """Stop decision for one group; ``history`` (if given) supplies the previous groups and is updated.
 
+        With a ``history`` (one execution's stream) a hold model says stop only once P(hold) >= tau has held for
+        :attr:`confirm_frames` consecutive calls; without one the decision is this moment's alone.
+
         Raises:
             BadInputError: the model reads the load and ``g`` has none (``field`` names it).
         """
         load = self._load_of(g, field)
         if self.compiled is not None:
             label, p = self._compiled_decide(g, load)
-            if history is not None and self.history:
+            if history is None:
+                return self._compiled_stop(label, p), p
+            if self.history:
                 history.push(self._encode(g, load))
-            return self._compiled_stop(label, p), p
+            return history.confirm(self._compiled_stop(label, p), self.confirm_frames), p
         current = self._encode(g, load)
         row = history.row(current, self.history) if history is not None else History().row(current, self.history)
-        if history is not None:
-            history.push(current)
         p = float(self._proba(np.asarray([row], dtype=np.float32))[0])
-        return self._stop_of(p), p
+        if history is None:
+            return self._stop_of(p), p
+        history.push(current)
+        return history.confirm(self._stop_of(p), self.confirm_frames), p
 
     def _stop_of(self, p: float) -> bool:
         t = self._threshold()
@@ -207,15 +225,25 @@ class LoadedModel:
 
     def decide_many(self, groups: list[GroupValues], sequence: bool,
                     field: str = "body.groups") -> list[tuple[bool, float]]:
-        """Decisions for many groups: independent (no history) or, with ``sequence``, one execution in order.
+        """Decisions for many groups: independent (no history) or, with ``sequence``, one execution in order
+        (a hold model's stops then wait for :attr:`confirm_frames` consecutive yes moments, as a stream's do).
 
         Raises:
             BadInputError: the model reads the load and group ``i`` has none (``{field}.{i}.load_nm``).
         """
         loads = [self._load_of(g, f"{field}.{i}.load_nm") for i, g in enumerate(groups)]
         if self.compiled is not None:
-            return [(self._compiled_stop(lab, p), p)
-                    for lab, p in (self._compiled_decide(g, load) for g, load in zip(groups, loads, strict=True))]
+            out = [(self._compiled_stop(lab, p), p)
+                   for lab, p in (self._compiled_decide(g, load) for g, load in zip(groups, loads, strict=True))]
+        else:
+            out = self._proba_many(groups, loads, sequence)
+        if not sequence:
+            return out
+        run = History()
+        return [(run.confirm(stop, self.confirm_frames), p) for stop, p in out]
+
+    def _proba_many(self, groups: list[GroupValues], loads: list[float | None],
+                    sequence: bool) -> list[tuple[bool, float]]:
         hist = History()
         rows = []
         for g, load in zip(groups, loads, strict=True):

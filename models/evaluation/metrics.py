@@ -27,7 +27,7 @@ from sklearn.metrics import roc_auc_score
 from graspprim.dataset.schema import OUTCOME_NAMES
 
 __all__ = ["METRIC_NAMES", "OUTCOME_NAMES", "PAPER_TABLE_III", "REPORT_TARGETS", "ConfusionTable", "binary_metrics",
-           "first_stop_outcomes", "outcome_rates"]
+           "confirm_decisions", "first_stop_outcomes", "outcome_rates"]
 
 METRIC_NAMES = ("recall", "specificity", "precision", "npv", "f1", "balanced_accuracy", "roc_auc")
 
@@ -184,6 +184,35 @@ def binary_metrics(y_true: npt.ArrayLike, y_pred: npt.ArrayLike,
 
 
 
+
+
+def confirm_decisions(groups: pd.DataFrame, positive: npt.ArrayLike, frames: int) -> np.ndarray:
+    """Decisions that stay positive for ``frames`` consecutive frames: what a policy that waits for a
+    confirmation acts on.
+
+    A group is a run of ``n_frames`` frames with one state, so a positive decision on it repeats every frame; a
+    run of positive groups of one episode confirms in the group where its frame count reaches ``frames``, and a
+    negative group starts the count again. (For ``paper+load`` groups the decision is the first frame's, as in
+    training.)
+
+    Args:
+        groups: One row per group, in episode/group order, with ``episode_index`` and ``n_frames`` (a table
+            without ``n_frames`` counts one frame per group).
+        positive: 0/1 decision per row, shape (n,).
+        frames: Consecutive positive frames needed, >= 1 (1 returns ``positive`` itself).
+
+    Returns:
+        bool (n,): True where the policy's confirmation completes or has completed within the current run.
+    """
+    pos = np.asarray(positive).ravel().astype(bool)
+    if frames <= 1:
+        return pos
+    episode = groups["episode_index"].to_numpy()
+    n_frames = (groups["n_frames"].to_numpy(np.int64) if "n_frames" in groups else np.ones(len(pos), np.int64))
+    run_start = np.r_[True, (episode[1:] != episode[:-1]) | ~pos[:-1]] if len(pos) else np.zeros(0, bool)
+    counted = np.cumsum(np.where(pos, n_frames, 0))
+    base = (counted - np.where(pos, n_frames, 0))[np.maximum.accumulate(np.where(run_start, np.arange(len(pos)), 0))]
+    return pos & (counted - base >= frames)
 
 
 def first_stop_outcomes(groups: pd.DataFrame, stop_pred: npt.ArrayLike) -> pd.DataFrame:

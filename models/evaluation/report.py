@@ -45,12 +45,13 @@ from graspprim.models.evaluation.cv import (
     split_folds,
     splits_for,
 )
-from graspprim.models.evaluation.hold_policy import TAU_GRID, cross_val_hold, hold_policy_scores
+from graspprim.models.evaluation.hold_policy import CONFIRM_FRAMES, TAU_GRID, cross_val_hold, hold_policy_scores
 from graspprim.models.evaluation.metrics import (
     PAPER_TABLE_III,
     REPORT_TARGETS,
     ConfusionTable,
     binary_metrics,
+    confirm_decisions,
     first_stop_outcomes,
     outcome_rates,
 )
@@ -322,8 +323,9 @@ def _run_inputs(groups: pd.DataFrame, config: ReportConfig, inputs: str, splits:
                     rows = np.flatnonzero(names == d)
                     per[str(d)] = _subset_scores(entry, oof, groups, rows)
                     if hold_oof is not None:
-                        per[str(d)]["hold_policy"] = {"outcome_rates": outcome_rates(
-                            first_stop_outcomes(groups.iloc[rows], hold_oof.y_pred_tuned[rows]))}
+                        sub = groups.iloc[rows]
+                        per[str(d)]["hold_policy"] = {"outcome_rates": outcome_rates(first_stop_outcomes(
+                            sub, confirm_decisions(sub, hold_oof.y_pred_tuned[rows], CONFIRM_FRAMES)))}
                 entry["per_dataset"] = per
     learning = pd.DataFrame()
     if primary:

@@ -29,6 +29,14 @@ __all__ = ["C_SUPPORTED", "check_c", "export_c"]
 C_SUPPORTED = {"dt": (DecisionTreeClassifier,)}
 
 
+def _confirm_note(model: ExportableModel) -> str:
+    if model.confirm_frames <= 1:
+        return ""
+    return (f" A 1 is this moment's decision: the model was tuned to stop once it has said 1 at "
+            f"{model.confirm_frames} consecutive control moments (10 ms each at the data's 100 Hz) -- count them in "
+            "the controller, resetting on a 0.")
+
+
 def _readme(model: ExportableModel, sig, summary: dict[str, Any]) -> str:
     rows = "\n".join(f"| {i} | `{n}` | `{sig.c_expression(n) if sig else f'features[{i}]'}` |"
                      for i, n in enumerate(model.input_names))
@@ -51,7 +59,7 @@ Only `graspprim_stop.h` and `graspprim_stop.c` go into the controller's build (n
 allocation, no state; a decision is a walk of at most {summary['depth']} comparisons).
 
 * Group entry point: {entry}. Returns 1 (stop closing now) or 0; `GRASPPRIM_BAD_INPUT` (-1) for a mode outside
-  1..3 or a NaN angle.
+  1..3 or a NaN angle.{_confirm_note(model)}
 * Generic entry point: `int graspprim_stop_features(const float features[{len(model.input_names)}])` and
   `double graspprim_p_hold_features(...)`, `features[i]` as in the table (the model card's input columns).
 
@@ -87,7 +95,8 @@ def export_c(folder: Path, out: Path, cc: str = "cc", self_test: bool = True) ->
     out.mkdir(parents=True, exist_ok=True)
     summary: dict[str, Any] = {
         "format": "c", "model": model.name, "task": model.task, "version": model.version, "sha256": model.sha256,
-        "decision_threshold": model.threshold, "inputs": list(model.input_names),
+        "decision_threshold": model.threshold,
+        "decision_confirm_frames": model.confirm_frames, "inputs": list(model.input_names),
         "group_entry": f"int graspprim_stop({sig.c_parameters()})" if sig else None,
         "features_entry": f"int graspprim_stop_features(const float features[{len(model.input_names)}])",
         "nodes": len(tables.left), "leaves": tables.n_leaves, "depth": tables.depth,

@@ -70,6 +70,13 @@ class ExportableModel:
         return float(self.card["decision_threshold"]) if self.task == "hold" else None
 
     @property
+    def confirm_frames(self) -> int:
+        """Consecutive yes moments a ``hold`` model's controller waits for before stopping (the card's
+        ``decision_confirm_frames``; 1 for stop models and older cards): the exports decide one moment, the
+        caller counts."""
+        return int(self.card.get("decision_confirm_frames", 1)) if self.task == "hold" else 1
+
+    @property
     def classes(self) -> list[Any]:
         return list(getattr(self.final, "classes_", []))
 

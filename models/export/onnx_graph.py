@@ -143,7 +143,8 @@ def export_onnx(folder: Path, out: Path) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     (out / ONNX_FILE).write_bytes(onx.SerializeToString())
     summary = {"format": "onnx", "model": model.name, "task": model.task, "version": model.version,
-               "sha256": model.sha256, "decision_threshold": model.threshold, "inputs": list(model.input_names),
+               "sha256": model.sha256, "decision_threshold": model.threshold,
+               "decision_confirm_frames": model.confirm_frames, "inputs": list(model.input_names),
                "input": f"features: float32 [n, {len(model.input_names)}]",
                "outputs": ["label", "probabilities", "stop", "p_hold"], "opset": dict(_OPSET),
                "file_bytes": (out / ONNX_FILE).stat().st_size, "files": [ONNX_FILE, "export.json"]}

@@ -10,6 +10,7 @@ from sklearn.tree import DecisionTreeClassifier
 from graspprim.models.errors import ModelsError
 from graspprim.models.evaluation.cv import check_groups, episode_folds, object_folds
 from graspprim.models.evaluation.hold_policy import (
+    CONFIRM_FRAMES,
     TAU_GRID,
     cross_val_hold,
     hold_policy_scores,
@@ -17,7 +18,7 @@ from graspprim.models.evaluation.hold_policy import (
     policy_outcomes,
     tune_tau,
 )
-from graspprim.models.evaluation.metrics import first_stop_outcomes, outcome_rates
+from graspprim.models.evaluation.metrics import confirm_decisions, first_stop_outcomes, outcome_rates
 from tests.helpers import NoProbaClassifier, synthetic_groups
 
 
@@ -68,13 +69,29 @@ def test_policy_outcomes_stop_at_the_first_group_over_tau():
     g = pd.DataFrame({"episode_index": [0] * 5, "group_index": range(5), "outcome": [0, 0, 1, 1, 2],
                       "category": ["cup"] * 5})
     p = [0.1, 0.6, 0.85, 0.9, 0.99]
-    assert policy_outcomes(g, p, 0.5)["overall"]["drop"] == 1.0  # fires at group 1
-    assert policy_outcomes(g, p, 0.8)["overall"]["hold"] == 1.0  # group 2
-    assert policy_outcomes(g, p, 0.95)["overall"]["crush"] == 1.0  # group 4
-    never = policy_outcomes(g, p, 1.5)["overall"]
+    assert policy_outcomes(g, p, 0.5, confirm_frames=1)["overall"]["drop"] == 1.0  # fires at group 1
+    assert policy_outcomes(g, p, 0.8, confirm_frames=1)["overall"]["hold"] == 1.0  # group 2
+    assert policy_outcomes(g, p, 0.95, confirm_frames=1)["overall"]["crush"] == 1.0  # group 4
+    never = policy_outcomes(g, p, 1.5, confirm_frames=1)["overall"]
     assert never["crush"] == 1.0 and never["no_stop"] == 1.0  # closes fully: the last group's outcome
-    per_row = policy_outcomes(g, p, [0.9, 0.9, 0.9, 0.5, 0.5])  # per-row thresholds (one per fold)
+    per_row = policy_outcomes(g, p, [0.9, 0.9, 0.9, 0.5, 0.5], confirm_frames=1)  # per-row thresholds (per fold)
     assert per_row["overall"]["hold"] == 1.0
+
+
+def test_the_policy_waits_for_consecutive_confirming_frames():
+    """A 2-frame spurious yes is not enough for 3 or 6 frames; a no restarts the count; 6 frames carry the stop
+    from the 4-frame hold group into the crush group after it; no run crosses into the next execution."""
+    g = pd.DataFrame({"episode_index": [0] * 5 + [1] * 2, "group_index": [*range(5), 0, 1],
+                      "n_frames": [3, 2, 3, 4, 10, 4, 4], "outcome": [0, 0, 0, 1, 2, 0, 1],
+                      "category": ["box"] * 7})
+    p = np.array([0.1, 0.9, 0.1, 0.9, 0.9, 0.9, 0.9])
+    assert confirm_decisions(g, p >= 0.5, 1).tolist() == (p >= 0.5).tolist()
+    assert confirm_decisions(g, p >= 0.5, 3).tolist() == [False, False, False, True, True, True, True]
+    assert confirm_decisions(g, p >= 0.5, 6).tolist() == [False, False, False, False, True, False, True]
+    first = first_stop_outcomes(g, confirm_decisions(g, p >= 0.5, 6))
+    assert first["stop_group"].tolist() == [4, 1] and first["result"].tolist() == ["crush", "hold"]
+    assert policy_outcomes(g[:5], p[:5], 0.5, confirm_frames=3)["overall"]["hold"] == 1.0
+    assert policy_outcomes(g[:5], p[:5], 0.5, confirm_frames=1)["overall"]["drop"] == 1.0
 
 
 def test_a_perfect_hold_feature_gives_the_oracle(groups):
@@ -95,13 +112,17 @@ def test_tau_is_tuned_to_skip_a_spurious_bump(groups):
     """Designed scores: only tau in (0.72, 0.9] holds everywhere; the lowest such grid value, 0.75, is chosen."""
     X = np.column_stack([_designed_scores(groups), np.arange(len(groups))])
     train = np.arange(len(groups))
-    assert tune_tau(_ColumnScore, X, groups, train, seed=0) == 0.75
+    assert tune_tau(_ColumnScore, X, groups, train, seed=0, confirm_frames=1) == 0.75
     folds = episode_folds(groups, 4, 0)
-    oof = cross_val_hold("col", _ColumnScore, X, groups, folds, "grouped_kfold")
-    scores = hold_policy_scores(oof, groups)
+    oof = cross_val_hold("col", _ColumnScore, X, groups, folds, "grouped_kfold", confirm_frames=1)
+    scores = hold_policy_scores(oof, groups, confirm_frames=1)
     assert scores["tau_per_fold"] == [0.75] * 4 and scores["tau"] == 0.75
     assert scores["outcome_rates"] == _oracle(groups)
-    assert policy_outcomes(groups, X[:, 0], 0.7)["overall"]["drop"] == 1.0  # an untuned low tau stops at the bump
+    assert policy_outcomes(groups, X[:, 0], 0.7, confirm_frames=1)["overall"]["drop"] == 1.0  # stops at the bump
+    # Each synthetic group lasts 4 frames: the one-group bump is shorter than the confirmation and never stops
+    # the hand, while the holds (several groups) do.
+    assert (groups["n_frames"] < CONFIRM_FRAMES).all()
+    assert policy_outcomes(groups, X[:, 0], 0.7)["overall"] == _oracle(groups)["overall"]
 
 
 def test_tau_reads_only_training_rows(groups):

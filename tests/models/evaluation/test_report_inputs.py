@@ -40,7 +40,8 @@ def two_sets():
 
 def test_paper_rows_are_those_of_before_input_sets(two_sets) -> None:
     """With the load present and both sets run, the paper rows equal the numbers recorded before input sets
-    existed (commit a64df43: same table, same config)."""
+    existed (commit a64df43: same table, same config; the hold-policy rates and taus as re-recorded when the
+    policy began to wait for CONFIRM_FRAMES consecutive frames)."""
     _, _, result, _ = two_sets
     assert result.inputs == ("paper", "paper+load")
     assert _golden_view(result.metrics) == json.loads(GOLDEN.read_text())
