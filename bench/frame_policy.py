@@ -1,0 +1,162 @@
+"""Offline closed loop: hold-ability policies decided on every frame, as the executor decides them.
+
+The report scores a policy on paper-style groups; the executor asks it on every 10 ms frame with that frame's
+load. This benchmark replays every collected execution frame by frame: a model trained on the training folds
+(on paper groups or on every frame) gives P(hold) per frame of a test execution, the hand stops once P(hold) >=
+tau has held for ``k`` frames (tau tuned on inner folds of the training executions only), and the execution
+ends in that frame's physics label (``outcome``; the last frame's when it never stops). Splits: new draws of
+the training objects (episode folds) and unseen objects (object folds). It also gives a memorising bound: an
+unpruned tree fitted and scored on the very same frames -- no memoryless policy on those inputs does better.
+
+    python bench/frame_policy.py /data/d0 /data/d1 /data/d2 [--confirm 1 6] [--folds 5]
+
+Prints a table and writes ``bench/results/frame_policy.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from sklearn.model_selection import GroupKFold
+from sklearn.tree import DecisionTreeClassifier
+
+from graspprim.dataset.groups import GROUP_KEY_COLUMNS
+from graspprim.dataset.reader import load_frames
+from graspprim.models.evaluation.hold_policy import TAU_GRID
+from graspprim.models.evaluation.metrics import confirm_decisions
+from graspprim.models.features import current_features
+from graspprim.models.inputs import binned_load_for
+from graspprim.models.registry import make_estimator
+
+RESULTS = Path(__file__).resolve().parent / "results" / "frame_policy.json"
+#: (label, model, input set, rows it trains on)
+VARIANTS = (("dt paper, groups", "dt", "paper", "groups"), ("dt paper+load, groups", "dt", "paper+load", "groups"),
+            ("dt paper+load, frames", "dt", "paper+load", "frames"),
+            ("hgb paper+load, groups", "hgb", "paper+load", "groups"))
+
+
+def read_frames(paths: list[str]) -> pd.DataFrame:
+    """Every frame of every dataset in episode/frame order, episodes renumbered to be unique across datasets."""
+    tables = []
+    for i, p in enumerate(paths):
+        f = load_frames(Path(p))
+        tables.append(f.assign(episode_index=f["episode_index"] + 1_000_000 * i))
+    frames = pd.concat(tables, ignore_index=True).sort_values(["episode_index", "frame_index"], kind="stable")
+    frames = frames.reset_index(drop=True)
+    frames["n_frames"] = 1
+    return frames
+
+
+def group_starts(frames: pd.DataFrame) -> np.ndarray:
+    """True at the first frame of each paper-style group (the rows the report trains on)."""
+    keys = np.column_stack([np.rint(frames["M"].to_numpy()), frames[GROUP_KEY_COLUMNS[1:-1]].to_numpy() >= 0.5,
+                            frames["A_bin"].to_numpy()])
+    episode = frames["episode_index"].to_numpy()
+    new = np.ones(len(frames), bool)
+    new[1:] = (episode[1:] != episode[:-1]) | (keys[1:] != keys[:-1]).any(axis=1)
+    return new
+
+
+class Replay:
+    """Stop-where-the-policy-stops outcomes of executions replayed frame by frame."""
+
+    def __init__(self, frames: pd.DataFrame) -> None:
+        self.frames = frames
+        self.outcome = frames["outcome"].to_numpy(np.int64)
+        episode = frames["episode_index"].to_numpy()
+        self.episodes, self.first = np.unique(episode, return_index=True)
+        self.last = np.r_[self.first[1:], len(frames)] - 1
+        self.of_row = np.searchsorted(self.episodes, episode)
+
+    def outcomes(self, p_hold: np.ndarray, tau: float, confirm: int, episodes: np.ndarray) -> np.ndarray:
+        """Outcome code per execution of ``episodes`` (indices into :attr:`episodes`)."""
+        rows = np.isin(self.of_row, episodes)
+        sub = self.frames[rows]
+        stop = confirm_decisions(sub, p_hold[rows] >= tau, confirm)
+        idx = np.flatnonzero(rows)
+        out = self.outcome[self.last[episodes]].copy()  # never stops: closes fully
+        hit = idx[stop]
+        first_hit = pd.Series(hit).groupby(self.of_row[hit]).min()
+        where = np.searchsorted(episodes, first_hit.index.to_numpy())
+        out[where] = self.outcome[first_hit.to_numpy()]
+        return out
+
+
+def fit_predict(model: str, inputs: str, X: np.ndarray, y: np.ndarray, train_rows: np.ndarray,
+                test_rows: np.ndarray) -> np.ndarray:
+    est = make_estimator(model, 0, inputs).fit(X[train_rows], y[train_rows])
+    p = np.zeros(len(X))
+    p[test_rows] = est.predict_proba(X[test_rows])[:, 1]
+    return p
+
+
+def evaluate(replay: Replay, X: np.ndarray, y: np.ndarray, trainable: np.ndarray, model: str, inputs: str,
+             confirm: int, by_object: bool, n_folds: int) -> dict[str, float]:
+    """Pooled hold/drop/crush rates of the policy over outer folds; tau from two inner folds of each training set."""
+    objects = replay.frames["object"].astype(str).to_numpy()[replay.first]
+    labels = objects if by_object else np.arange(len(replay.episodes))
+    results = []
+    for train_ep, test_ep in GroupKFold(n_folds).split(replay.episodes, groups=labels):
+        inner_p = np.zeros(len(X))
+        for a, b in GroupKFold(2).split(train_ep, groups=labels[train_ep]):
+            fit = np.isin(replay.of_row, train_ep[a]) & trainable
+            inner_p += fit_predict(model, inputs, X, y, fit, np.isin(replay.of_row, train_ep[b]))
+        tau = max(TAU_GRID, key=lambda t: np.mean(replay.outcomes(inner_p, t, confirm, train_ep) == 1))
+        p = fit_predict(model, inputs, X, y, np.isin(replay.of_row, train_ep) & trainable,
+                        np.isin(replay.of_row, test_ep))
+        results.append(replay.outcomes(p, tau, confirm, test_ep))
+    out = np.concatenate(results)
+    return {"hold": float(np.mean(out == 1)), "drop": float(np.mean(out == 0)), "crush": float(np.mean(out == 2))}
+
+
+def memorised_bound(replay: Replay, X: np.ndarray, y: np.ndarray, confirm: int) -> float:
+    """Hold rate of an unpruned tree scored on the frames it was fitted on, best tau."""
+    p = DecisionTreeClassifier(class_weight="balanced", random_state=0).fit(X, y).predict_proba(X)[:, 1]
+    every = np.arange(len(replay.episodes))
+    return max(float(np.mean(replay.outcomes(p, t, confirm, every) == 1)) for t in TAU_GRID)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("datasets", nargs="+", help="dataset folders with the servo load (L_Nm)")
+    parser.add_argument("--confirm", type=int, nargs="+", default=[1, 6], help="confirmation frame counts")
+    parser.add_argument("--folds", type=int, default=5, help="outer folds")
+    parser.add_argument("--out", type=Path, default=RESULTS)
+    args = parser.parse_args()
+    frames = read_frames(args.datasets)
+    replay = Replay(frames)
+    y = (frames["outcome"].to_numpy() == 1).astype(np.int64)
+    starts = group_starts(frames)
+    oracle = float(np.mean([(replay.outcome[a:b + 1] == 1).any() for a, b in zip(replay.first, replay.last)]))
+    rows: list[dict] = []
+    print(f"{len(replay.episodes)} executions, {len(frames)} frames, {int(starts.sum())} groups; "
+          f"first-hold oracle {oracle:.3f}")
+    print(f"{'policy':28s} {'k':>2s} {'split':9s} {'hold':>6s} {'drop':>6s} {'crush':>6s}")
+    for label, model, inputs, on in VARIANTS:
+        X = current_features(frames, inputs, binned_load_for(model) and inputs != "paper")
+        trainable = starts if on == "groups" else np.ones(len(frames), bool)
+        for k in args.confirm:
+            for split in ("episodes", "objects"):
+                t0 = time.perf_counter()
+                r = evaluate(replay, X, y, trainable, model, inputs, k, split == "objects", args.folds)
+                rows.append({"policy": label, "confirm_frames": k, "split": split, **r,
+                             "seconds": time.perf_counter() - t0})
+                print(f"{label:28s} {k:2d} {split:9s} {r['hold']:6.3f} {r['drop']:6.3f} {r['crush']:6.3f}", flush=True)
+    bounds = {}
+    for inputs, binned in (("paper", False), ("paper+load", True), ("paper+load", False)):
+        name = f"{inputs}{' (L binned)' if binned else ' (L raw)' if inputs != 'paper' else ''}"
+        bounds[name] = memorised_bound(replay, current_features(frames, inputs, binned), y, 1)
+        print(f"memorised bound {name:24s} hold {bounds[name]:.3f}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps({"datasets": [str(p) for p in args.datasets], "n_executions": len(replay.episodes),
+                                    "first_hold_oracle": oracle, "rows": rows, "memorised_bound": bounds}, indent=2))
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
