@@ -20,6 +20,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
+from threadpoolctl import threadpool_limits
+
 from graspprim.sim_collect.collect.holding import HoldTrial, try_hold
 from graspprim.sim_collect.collect.rule import rule_primitive
 from graspprim.sim_collect.execute.executor import EXECUTION_TRIAL, TrialResult, classify_outcome, trial_draw
@@ -102,9 +104,12 @@ def run_planner_trial(spec: ObjectSpec, planner: str, draw: Randomization, seed:
     """
     config = config or FingertipGripperConfig()
     t0 = time.perf_counter()
-    obj, cloud = perceive(spec, draw, seed, object_index, trial, hand)
-    views = trial_silhouettes(spec, draw, obj, hand) if planner in VIEW_PLANNERS and obj is not None else None
-    answer, _ = plan_fingertips(planner, obj, config, views)
+    # the planners' matrices are tiny (3x3 to ~500x6): a second BLAS thread only spins, and on a loaded machine
+    # it made 000's sweep 4.7x slower (4.5 s vs 0.95 s, measured)
+    with threadpool_limits(limits=1, user_api="blas"):
+        obj, cloud = perceive(spec, draw, seed, object_index, trial, hand)
+        views = trial_silhouettes(spec, draw, obj, hand) if planner in VIEW_PLANNERS and obj is not None else None
+        answer, _ = plan_fingertips(planner, obj, config, views)
     planning_s = time.perf_counter() - t0
     base = dict(policy=PLANNER_PREFIX + planner, object=spec.name, category=spec.category, split=split, trial=trial,
                 rule_primitive=rule_primitive(spec, hand), grasp_source="view", view_primitive=None,
