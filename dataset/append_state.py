@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import json
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -35,23 +35,23 @@ _NAME = re.compile(r"^writer_state_(\d{6,})\.json$")
 class OpenFile:
     """The last file of one kind (data or ``meta/episodes``), which later episodes are appended to.
 
+    Its rows are not kept in memory: each append streams them from the committed file
+    (:class:`~graspprim.dataset.appender.OpenFileAppender`).
+
     Attributes:
         chunk: Chunk folder index.
         file: File index in the chunk.
-        tables: Its rows in memory (one table per appended piece; empty until loaded or appended to).
         rows: Rows it holds.
         nbytes: In-memory Arrow size of those rows (bytes), summed per appended piece.
     """
 
     chunk: int
     file: int
-    tables: list[pa.Table] = field(default_factory=list)
     rows: int = 0
     nbytes: int = 0
 
     def add(self, table: pa.Table) -> None:
-        """Append one piece (one episode's frames or one ``meta/episodes`` row)."""
-        self.tables.append(table)
+        """Count one appended piece (one episode's frames or one ``meta/episodes`` row)."""
         self.rows += table.num_rows
         self.nbytes += table.nbytes
 
@@ -104,8 +104,6 @@ def write_state(root: Path, state: AppendState) -> Path:
 def load_state(root: Path, episodes: int, features: dict[str, dict[str, Any]]) -> AppendState | None:
     """The state committed with ``episodes`` episodes, or ``None`` if there is no such file.
 
-    The open files' ``tables`` are left empty: the writer reads their first ``rows`` rows back.
-
     Raises:
         DatasetFormatError: if the file exists but cannot be parsed, naming the file and the key.
     """
@@ -120,7 +118,7 @@ def load_state(root: Path, episodes: int, features: dict[str, dict[str, Any]]) -
         if data["episodes"] != episodes:
             raise DatasetFormatError(f"holds {data['episodes']} episodes, info.json says {episodes}", path=path,
                                      column="episodes")
-        opened = [OpenFile(int(d["chunk"]), int(d["file"]), [], int(d["rows"]), int(d["nbytes"]))
+        opened = [OpenFile(int(d["chunk"]), int(d["file"]), int(d["rows"]), int(d["nbytes"]))
                   for d in (data["data"], data["meta_episodes"])]
         return AppendState(int(data["episodes"]), int(data["frames"]),
                            {task: i for i, task in enumerate(data["tasks"])}, opened[0], opened[1],

@@ -21,9 +21,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from graspprim.dataset.schema import SCHEMA_VERSION, SCHEMA_VERSION_KEY
+
 __all__ = [
     "CODEBASE_VERSION",
     "DATA_PATH",
+    "DATA_ROW_GROUP_ROWS",
+    "EPISODES_ROW_GROUP_ROWS",
     "EPISODES_PATH",
     "INFO_PATH",
     "STATS_PATH",
@@ -42,6 +46,9 @@ CHUNK_FILE_PATTERN = "chunk-{chunk_index:03d}/file-{file_index:03d}"
 DATA_PATH = "data/" + CHUNK_FILE_PATTERN + ".parquet"
 EPISODES_PATH = "meta/episodes/" + CHUNK_FILE_PATTERN + ".parquet"
 DEFAULT_DATA_FILE_SIZE_IN_MB = 100
+# Rows per Parquet row group the writer uses (LeRobot reads any): ~4 MB of frames, ~1.3 MB of meta/episodes rows.
+DATA_ROW_GROUP_ROWS = 16384
+EPISODES_ROW_GROUP_ROWS = 256
 DEFAULT_VIDEO_FILE_SIZE_IN_MB = 200
 ROBOT_TYPE = "graspprim_soft_suction_hand"
 
@@ -65,7 +72,9 @@ def next_chunk_file(chunk_index: int, file_index: int, chunks_size: int) -> tupl
 
 def build_info(*, fps: int, features: dict[str, Any], total_episodes: int, total_frames: int, total_tasks: int,
                chunks_size: int, data_files_size_in_mb: int) -> dict[str, Any]:
-    """The ``meta/info.json`` content, with exactly the keys LeRobot's ``create_empty_dataset_info`` writes.
+    """The ``meta/info.json`` content: the keys LeRobot's ``create_empty_dataset_info`` writes, plus
+    :data:`~graspprim.dataset.schema.SCHEMA_VERSION_KEY` (the graspprim schema version that wrote the dataset,
+    which LeRobot ignores and the reader checks).
 
     Args:
         fps: Frame rate (Hz).
@@ -91,4 +100,5 @@ def build_info(*, fps: int, features: dict[str, Any], total_episodes: int, total
         "video_path": None,
         "features": {name: {"dtype": s["dtype"], "shape": list(s["shape"]), "names": s["names"]}
                      for name, s in features.items()},
+        SCHEMA_VERSION_KEY: SCHEMA_VERSION,
     }

@@ -16,7 +16,9 @@ Guarantees:
     * ``consolidate`` is append-only: it reads only the newly staged episodes, appends them to the open (last)
       data file and ``meta/episodes`` file, starts a new file where LeRobot's size rule says the open one is
       full, and never rewrites a closed file. Its cost is that of the new episodes plus one open file of each
-      kind; its memory is bounded by one open file (``data_files_size_in_mb``), not by the dataset.
+      kind; the open files are streamed through fixed-size row groups
+      (:class:`~graspprim.dataset.appender.OpenFileAppender`), so its memory is a few row groups, bounded
+      neither by the dataset nor by the open file.
     * Files are written data first, then ``meta/episodes``, ``meta/tasks.parquet``, ``meta/stats.json``, the
       writer's state (:mod:`~graspprim.dataset.append_state`) and ``meta/info.json`` last, each atomically.
       ``info.json`` is the commit point: a kill at any instant leaves every file parseable and the state it
@@ -34,26 +36,23 @@ Guarantees:
 from __future__ import annotations
 
 import logging
-import os
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
-import pyarrow as pa
-
-from graspprim.dataset.append_state import AppendState, OpenFile, load_state, remove_states, write_state
-from graspprim.dataset.atomic import TMP_MARK, atomic_write_json, atomic_write_parquet
+from graspprim.dataset.append_state import AppendState, load_state, remove_states, write_state
+from graspprim.dataset.appender import OpenFiles
+from graspprim.dataset.atomic import atomic_write_json, atomic_write_parquet, remove_dead_temp_files
 from graspprim.dataset.columns import array_from_column
 from graspprim.dataset.errors import DatasetError, DatasetFormatError
 from graspprim.dataset.layout import (
+    DATA_ROW_GROUP_ROWS,
     DEFAULT_DATA_FILE_SIZE_IN_MB,
+    EPISODES_ROW_GROUP_ROWS,
     INFO_PATH,
     STATS_PATH,
     TASKS_PATH,
     build_info,
     data_file,
-    episodes_file,
-    next_chunk_file,
 )
 from graspprim.dataset.reader import read_info
 from graspprim.dataset.schema import FEATURES, EpisodeRecord
@@ -63,7 +62,6 @@ from graspprim.dataset.tables import (
     EpisodePlacement,
     episode_stats,
     episodes_table,
-    frame_schema,
     frame_table,
     tasks_table,
 )
@@ -72,8 +70,6 @@ from graspprim.dataset.validation import check_episode_record
 __all__ = ["ConsolidationReport", "DatasetWriter"]
 
 log = logging.getLogger(__name__)
-_TMP_PID = re.compile(re.escape(TMP_MARK) + r"(\d+)$")
-_MB = 1024 * 1024
 
 
 @dataclass(frozen=True)
@@ -111,11 +107,15 @@ class DatasetWriter:
         data_files_size_in_mb: A new data file is started before one would exceed this (in-memory Arrow size).
         episodes_files_size_in_mb: The same rule for ``meta/episodes`` files (LeRobot uses
             ``data_files_size_in_mb`` for both, the default); may be fractional, e.g. to test several files.
+        row_group_rows: Rows per Parquet row group of the data and of the ``meta/episodes`` files; they bound
+            the writer's memory (about two row groups of each kind) and, like the size limits, shape the bytes,
+            so every writer of one dataset must use the same.
     """
 
     def __init__(self, root: Path, fps: int, repo_id: str = "graspprim/sim", chunk_size: int = 1000,
                  data_files_size_in_mb: int = DEFAULT_DATA_FILE_SIZE_IN_MB,
-                 episodes_files_size_in_mb: float | None = None) -> None:
+                 episodes_files_size_in_mb: float | None = None,
+                 row_group_rows: tuple[int, int] = (DATA_ROW_GROUP_ROWS, EPISODES_ROW_GROUP_ROWS)) -> None:
         if not isinstance(fps, int) or isinstance(fps, bool) or fps <= 0:
             raise ValueError(f"fps must be a positive int, got {fps!r}")
         if chunk_size < 1 or data_files_size_in_mb < 1:
@@ -123,12 +123,15 @@ class DatasetWriter:
                              f"{data_files_size_in_mb}")
         if episodes_files_size_in_mb is not None and not episodes_files_size_in_mb > 0:
             raise ValueError(f"episodes_files_size_in_mb must be > 0, got {episodes_files_size_in_mb}")
+        if min(row_group_rows) < 1:
+            raise ValueError(f"row_group_rows must be >= 1, got {row_group_rows}")
         self.root = Path(root)
         self.fps = fps
         self.repo_id = repo_id
         self.chunk_size = int(chunk_size)
         self.data_files_size_in_mb = int(data_files_size_in_mb)
         self.episodes_files_size_in_mb = float(episodes_files_size_in_mb or data_files_size_in_mb)
+        self.row_group_rows = (int(row_group_rows[0]), int(row_group_rows[1]))
         self.root.mkdir(parents=True, exist_ok=True)
         self._state: AppendState | None = None  # the committed state, kept between calls
         self._check_existing_info()
@@ -194,7 +197,7 @@ class DatasetWriter:
         Raises:
             DatasetFormatError: if a staged episode in the prefix cannot be read (the message names its file).
         """
-        self._remove_dead_temp_files()
+        remove_dead_temp_files([self.root / STAGING_DIR, self.root / "meta", self.root / "data"])
         state = self._state if self._state is not None else self._open_state()
         self._state = None  # until this call commits, the state on disk is the truth
         staged = scan_staging(self.root)
@@ -209,13 +212,19 @@ class DatasetWriter:
                 self._state = state
                 return ConsolidationReport(state.episodes, state.frames, len(state.tasks), pending, (), (),
                                            k - state.episodes)
-        data_written: list[Path] = []
-        episodes_written: list[Path] = []
+        written: dict[str, list[Path]] = {"data": [], "meta": []}
         if k > state.episodes:
-            for ep in range(state.episodes, k):
-                data_written += self._append(state, staged[ep], episodes_written)
-            data_written.append(self._write_open(state.data, data_file))
-            episodes_written.append(self._write_open(state.meta, episodes_file))
+            limits = {"data": self.data_files_size_in_mb, "meta": self.episodes_files_size_in_mb}
+            out = OpenFiles(self.root, state, limits, dict(zip(written, self.row_group_rows, strict=True)),
+                            self.chunk_size)
+            try:
+                for ep in range(state.episodes, k):
+                    self._append(state, staged[ep], out)
+                out.commit()
+            except BaseException:
+                out.abort()
+                raise
+            written = out.written
             atomic_write_parquet(self.root / TASKS_PATH, tasks_table(list(state.tasks)))
             atomic_write_json(self.root / STATS_PATH, stats_to_json(state.stats.stats()))
             write_state(self.root, state)
@@ -225,9 +234,8 @@ class DatasetWriter:
             atomic_write_json(self.root / INFO_PATH, info)  # the commit point
         self._state = state
         self._clean_after_commit(state, staged)
-        rel = tuple(str(p.relative_to(self.root)) for p in data_written)
-        rel_ep = tuple(str(p.relative_to(self.root)) for p in episodes_written)
-        return ConsolidationReport(state.episodes, state.frames, len(state.tasks), pending, rel, rel_ep)
+        rel = {kind: tuple(str(p.relative_to(self.root)) for p in paths) for kind, paths in written.items()}
+        return ConsolidationReport(state.episodes, state.frames, len(state.tasks), pending, rel["data"], rel["meta"])
 
     def _open_state(self) -> AppendState:
         """The state committed with the current ``meta/info.json`` (a fresh one when there is none)."""
@@ -236,10 +244,6 @@ class DatasetWriter:
         k = int(read_info(self.root)["total_episodes"])
         state = load_state(self.root, k, FEATURES)
         if state is not None:
-            state.data.tables = _read_prefix(data_file(self.root, state.data.chunk, state.data.file),
-                                             state.data.rows, frame_schema().metadata)
-            state.meta.tables = _read_prefix(episodes_file(self.root, state.meta.chunk, state.meta.file),
-                                             state.meta.rows, None)
             return state
         staged = scan_staging(self.root)
         if all(ep in staged for ep in range(k)):
@@ -248,36 +252,24 @@ class DatasetWriter:
         raise DatasetError(f"{self.root}: info.json holds {k} episodes but neither the writer state "
                            f"({STAGING_DIR}/) nor all their staging files exist; cannot append to it")
 
-    def _append(self, state: AppendState, path: Path, episodes_written: list[Path]) -> list[Path]:
-        """Place one staged episode at the end of the open files; returns the data files it closed."""
+    def _append(self, state: AppendState, path: Path, out: OpenFiles) -> None:
+        """Place one staged episode at the end of the open files (``out`` advances ``state``'s)."""
         staged = read_staged(path)
         if staged.fps != self.fps:
             raise DatasetFormatError(f"staged at {staged.fps} fps, writer is at {self.fps}", path=path, column="fps")
-        closed: list[Path] = []
         task_index = state.tasks.setdefault(staged.task, len(state.tasks))
         table = frame_table(staged, state.frames, task_index, self.fps)
-        if state.data.rows and state.data.nbytes + table.nbytes > self.data_files_size_in_mb * _MB:
-            closed.append(self._write_open(state.data, data_file))
-            state.data = OpenFile(*next_chunk_file(state.data.chunk, state.data.file, self.chunk_size))
-        state.data.add(table)
+        out.make_room("data", table.nbytes)
+        out.add("data", table)
         placement = EpisodePlacement(staged, task_index, state.frames, state.data.chunk, state.data.file)
         row = episodes_table([placement], (state.meta.chunk, state.meta.file))
-        if state.meta.rows and state.meta.nbytes + row.nbytes > self.episodes_files_size_in_mb * _MB:
-            episodes_written.append(self._write_open(state.meta, episodes_file))
-            state.meta = OpenFile(*next_chunk_file(state.meta.chunk, state.meta.file, self.chunk_size))
+        if out.make_room("meta", row.nbytes):
             row = episodes_table([placement], (state.meta.chunk, state.meta.file))
-        state.meta.add(row)
+        out.add("meta", row)
         values = {name: array_from_column(table.column(name), spec) for name, spec in FEATURES.items()}
         state.stats.add(values, episode_stats(placement))
         state.frames += table.num_rows
         state.episodes += 1
-        return closed
-
-    def _write_open(self, open_file: OpenFile, path_of) -> Path:
-        path = path_of(self.root, open_file.chunk, open_file.file)
-        open_file.tables = [pa.concat_tables(open_file.tables).combine_chunks()]
-        atomic_write_parquet(path, open_file.tables[0])
-        return path
 
     def _clean_after_commit(self, state: AppendState, staged: dict[int, Path]) -> None:
         """After ``info.json`` is written: drop consolidated staging files, older states and files past the open
@@ -291,41 +283,3 @@ class DatasetWriter:
                 chunk, file = int(path.parent.name[6:]), int(path.stem[5:])
                 if (chunk, file) > (last.chunk, last.file):
                     path.unlink()
-
-    def _remove_dead_temp_files(self) -> None:
-        """Delete temp files left by killed processes (those whose pid no longer runs)."""
-        for folder in (self.root / STAGING_DIR, self.root / "meta", self.root / "data"):
-            if not folder.is_dir():
-                continue
-            for path in folder.rglob(f".*{TMP_MARK}*"):
-                match = _TMP_PID.search(path.name)
-                if match and not _pid_alive(int(match.group(1))):
-                    path.unlink(missing_ok=True)
-
-
-def _read_prefix(path: Path, rows: int, metadata: dict[bytes, bytes] | None) -> list[pa.Table]:
-    """The first ``rows`` rows of a consolidated file (a killed consolidation may have appended more), with the
-    schema metadata the writer builds its tables with (so the rewritten file has the same bytes)."""
-    if rows == 0:
-        return []
-    import pyarrow.parquet as pq
-
-    try:
-        table = pq.read_table(path)
-    except (OSError, pa.ArrowException) as exc:
-        raise DatasetFormatError(f"unreadable open file of the writer state ({exc})", path=path) from exc
-    if table.num_rows < rows:
-        raise DatasetFormatError(f"{table.num_rows} rows, the writer state says {rows}", path=path)
-    return [table.slice(0, rows).replace_schema_metadata(metadata)]
-
-
-def _pid_alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True

@@ -24,8 +24,10 @@ from tests.helpers import die_at_rename, run_lerobot, write_episodes
 
 FPS = 100
 # 1 MB data files hold three of these 1500-frame episodes; 0.02 MB meta/episodes files hold about four rows.
+# Row groups of 1000 frames and 2 meta/episodes rows: episodes straddle them, and an append copies several.
 LENGTHS = (1500, 40, 1500, 900, 1500, 1500, 60, 1500, 1200, 1500, 30)
-SMALL = {"data_files_size_in_mb": 1, "episodes_files_size_in_mb": 0.02, "chunk_size": 2}
+SMALL = {"data_files_size_in_mb": 1, "episodes_files_size_in_mb": 0.02, "chunk_size": 2,
+         "row_group_rows": (1000, 2)}
 
 
 @pytest.fixture(autouse=True)
@@ -238,3 +240,21 @@ def test_min_growth_defers_small_appends_without_changing_a_byte(tmp_path, strai
     assert DatasetWriter(tmp_path, fps=FPS, **SMALL).completed_episodes() == set(range(len(LENGTHS)))
     writer.consolidate()
     assert _consolidated_bytes(tmp_path) == straight_bytes
+
+
+def test_open_files_are_streamed_in_fixed_row_groups_not_held_in_memory(tmp_path, straight_bytes):
+    """Every row group but a file's last has exactly ``row_group_rows`` rows, and between consolidations the writer
+    holds no Arrow memory for the open files, however many episodes they hold."""
+    writer = DatasetWriter(tmp_path, fps=FPS, **SMALL)
+    held = []
+    for i, n in enumerate(LENGTHS):
+        writer.add_episode(synthetic_episode(i, n_frames=n))
+        writer.consolidate()
+        held.append(pa.total_allocated_bytes())
+    assert max(held) < 200_000, held  # one 1500-frame episode is ~340 kB of Arrow memory
+    assert _consolidated_bytes(tmp_path) == straight_bytes
+    for kind, rows in (("data", 1000), ("meta/episodes", 2)):
+        for path in sorted((tmp_path / kind).glob("chunk-*/file-*.parquet")):
+            meta = pq.ParquetFile(path).metadata
+            sizes = [meta.row_group(i).num_rows for i in range(meta.num_row_groups)]
+            assert all(size == rows for size in sizes[:-1]) and 0 < sizes[-1] <= rows, (path, sizes)

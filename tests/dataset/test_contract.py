@@ -91,6 +91,7 @@ def test_privileged_features_are_optional(dataset, original):
 
 def test_an_old_dataset_without_the_load_loads_and_says_so(dataset, original):
     _drop(dataset, "observation.motor_load")
+    _edit(dataset, lambda i: i.pop(SCHEMA_VERSION_KEY))  # written before the writer stamped its schema version
     view = read_dataset(dataset)
     assert LOAD_NAME not in view.frames.columns and LOAD_NAME not in groups_view(view.frames).columns
     assert view.plan.schema_version == 1 and not view.has_load
@@ -125,6 +126,7 @@ def test_state_names_in_another_order_and_extra_features(dataset, original):
         i["features"]["action"] = {"dtype": "float32", "shape": [1], "names": ["target_deg"]}
         i["features"]["observation.images.top"] = {"dtype": "video", "shape": [48, 64, 3], "names": None}
         i.pop("robot_type")  # another writer's dataset
+        i.pop(SCHEMA_VERSION_KEY)
 
     def data(t):
         state = _state(t)[:, ::-1]
@@ -155,7 +157,7 @@ def test_state_stored_as_float64_and_labels_as_int32(dataset, original):
 
 
 def test_a_foreign_dataset_describes_its_episodes_from_what_it_holds(dataset):
-    _edit(dataset, lambda i: i.pop("robot_type"))
+    _edit(dataset, lambda i: [i.pop(key) for key in ("robot_type", SCHEMA_VERSION_KEY)])
     table = pq.read_table(dataset / EPISODES)
     pq.write_table(table.drop_columns([n for n in table.column_names if n.startswith("graspprim/")]),
                    dataset / EPISODES)
@@ -198,6 +200,7 @@ def test_one_error_names_the_file_the_feature_and_what_was_expected(dataset, cha
 
 
 def test_the_schema_version_key_is_read(dataset):
+    assert json.loads((dataset / "meta/info.json").read_text())[SCHEMA_VERSION_KEY] == SCHEMA_VERSION  # stamped
     _edit(dataset, lambda i: i.update({SCHEMA_VERSION_KEY: 2}))
     assert read_dataset(dataset).plan.schema_version == 2
     assert read_dataset(dataset).notes[0].startswith("graspprim schema 2: ")

@@ -17,6 +17,7 @@ import pytest
 
 from graspprim.dataset import FEATURES, DatasetWriter
 from graspprim.dataset.columns import array_from_column
+from graspprim.dataset.schema import SCHEMA_VERSION_KEY
 from graspprim.dataset.synthetic import synthetic_episode
 from tests.helpers import run_lerobot
 
@@ -115,4 +116,5 @@ def test_our_files_have_lerobots_own_schema(loaded):
     assert ours[:7] == pq.read_schema(ref / "meta/episodes/chunk-000/file-000.parquet").names[:7]
     info_ours = json.loads((root / "meta/info.json").read_text())
     info_ref = json.loads((ref / "meta/info.json").read_text())
-    assert set(info_ours) == set(info_ref) and info_ours["features"] == info_ref["features"]
+    # LeRobot's keys, plus the graspprim schema version, which LeRobot ignores (it loaded this dataset above).
+    assert set(info_ours) == set(info_ref) | {SCHEMA_VERSION_KEY} and info_ours["features"] == info_ref["features"]

@@ -24,7 +24,7 @@ from graspprim.dataset import (
     load_episodes,
     load_frames,
 )
-from graspprim.dataset.schema import flat_columns
+from graspprim.dataset.schema import SCHEMA_VERSION, SCHEMA_VERSION_KEY, flat_columns
 from graspprim.dataset.synthetic import synthetic_episode
 from tests.helpers import consolidated_bytes as _consolidated_bytes
 from tests.helpers import die_at_rename, write_episodes
@@ -67,7 +67,8 @@ def test_layout_matches_lerobot_v30(tmp_path):
     info = json.loads((tmp_path / "meta/info.json").read_text())
     assert set(info) == {"codebase_version", "robot_type", "total_episodes", "total_frames", "total_tasks",
                          "chunks_size", "data_files_size_in_mb", "video_files_size_in_mb", "fps", "splits",
-                         "data_path", "video_path", "features"}
+                         "data_path", "video_path", "features", SCHEMA_VERSION_KEY}
+    assert info[SCHEMA_VERSION_KEY] == SCHEMA_VERSION  # stamped by the writer, not inferred by the reader
     assert info["codebase_version"] == "v3.0" and info["total_episodes"] == 3 and info["splits"] == {"train": "0:3"}
     assert info["features"]["observation.state"]["shape"] == [18] and set(info["features"]) == set(FEATURES)
     ep_cols = pq.read_schema(tmp_path / "meta/episodes/chunk-000/file-000.parquet").names
