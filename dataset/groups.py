@@ -50,15 +50,22 @@ def groups_view(frames: pd.DataFrame) -> pd.DataFrame:
         DatasetFormatError: if a needed column is missing.
     """
     _require(frames, ["episode_index", "frame_index", *GROUP_KEY_COLUMNS, "A_deg", "stop", "outcome"])
-    df = frames.sort_values(["episode_index", "frame_index"], kind="stable").reset_index(drop=True)
+    order = _time_order(frames["episode_index"].to_numpy(np.int64), frames["frame_index"].to_numpy(np.int64))
+
+    def column(name: str, dtype: type | None = None) -> np.ndarray:
+        """One column in episode then time order (only the columns used are ever copied)."""
+        values = frames[name].to_numpy(dtype)
+        return values if order is None else values[order]
+
+    n = len(frames)
     keys = np.column_stack([
-        np.rint(df["M"].to_numpy(np.float64)).astype(np.int64),
-        (df[SWITCH_COLUMNS].to_numpy(np.float64) >= 0.5).astype(np.int64),
-        df["A_bin"].to_numpy(np.int64),
-    ]) if len(df) else np.zeros((0, len(GROUP_KEY_COLUMNS)), np.int64)
-    episode = df["episode_index"].to_numpy(np.int64)
-    new = np.ones(len(df), dtype=bool)
-    if len(df) > 1:
+        np.rint(column("M", np.float64)).astype(np.int64),
+        *((column(name, np.float64) >= 0.5).astype(np.int64) for name in SWITCH_COLUMNS),
+        column("A_bin", np.int64),
+    ]) if n else np.zeros((0, len(GROUP_KEY_COLUMNS)), np.int64)
+    episode = column("episode_index", np.int64)
+    new = np.ones(n, dtype=bool)
+    if n > 1:
         new[1:] = (episode[1:] != episode[:-1]) | (keys[1:] != keys[:-1]).any(axis=1)
     group_id = np.cumsum(new) - 1
     first = np.flatnonzero(new)
@@ -68,20 +75,30 @@ def groups_view(frames: pd.DataFrame) -> pd.DataFrame:
     starts_episode[1:] = out["episode_index"].to_numpy()[1:] != out["episode_index"].to_numpy()[:-1]
     episode_start = np.maximum.accumulate(np.where(starts_episode, np.arange(n_groups), 0)) if n_groups else first
     out["group_index"] = np.arange(n_groups) - episode_start
-    out["frame_start"] = df["frame_index"].to_numpy(np.int64)[first]
+    out["frame_start"] = column("frame_index", np.int64)[first]
     out["n_frames"] = np.bincount(group_id, minlength=n_groups).astype(np.int64)
     for j, name in enumerate(GROUP_KEY_COLUMNS):
         out[name] = keys[first, j]
-    out["A_deg"] = df["A_deg"].to_numpy()[first]
-    if LOAD_NAME in df.columns:
-        out[LOAD_NAME] = df[LOAD_NAME].to_numpy()[first]
-    outcome = df["outcome"].to_numpy(np.int64)[first]
+    out["A_deg"] = column("A_deg")[first]
+    if LOAD_NAME in frames.columns:
+        out[LOAD_NAME] = column(LOAD_NAME)[first]
+    outcome = column("outcome", np.int64)[first]
     out["outcome"] = outcome
     holds = pd.Series(outcome == OUTCOME_HOLD)
     # The first hold of each episode: a hold whose episode has had no hold before it.
     earlier = holds.groupby(out["episode_index"].to_numpy()).cumsum() - holds
     out["stop"] = (holds & (earlier == 0)).to_numpy().astype(np.int64)
     for name in _CARRIED:
-        if name in df.columns:
-            out[name] = df[name].to_numpy()[first]
+        if name in frames.columns:
+            out[name] = column(name)[first]
     return out
+
+
+def _time_order(episode: np.ndarray, frame: np.ndarray) -> np.ndarray | None:
+    """Row order sorting by (episode, frame), stable; ``None`` when the rows are in that order already."""
+    if len(episode) < 2:
+        return None
+    step = np.diff(episode)
+    if ((step > 0) | ((step == 0) & (np.diff(frame) >= 0))).all():
+        return None
+    return np.lexsort((frame, episode))

@@ -161,7 +161,8 @@ def _frame_arrays(root: Path, plan: FeaturePlan, episodes: pd.DataFrame, total: 
     for chunk, file in sorted(set(zip(episodes["data_chunk_index"], episodes["data_file_index"], strict=True))):
         path = data_file(root, int(chunk), int(file))
         table = _read_parquet(path, expected, list(plan.read))
-        table = table.filter(pc.less(table.column("index"), total))
+        if table.num_rows and pc.max(table.column("index")).as_py() >= total:  # rows past info.json's commit
+            table = table.filter(pc.less(table.column("index"), total))
         arrays = {}
         for name, spec in plan.read.items():
             try:
@@ -172,9 +173,14 @@ def _frame_arrays(root: Path, plan: FeaturePlan, episodes: pd.DataFrame, total: 
         _check_values(path, plan, arrays)
         for name, values in arrays.items():
             parts[name].append(values)
-    data = {name: (np.concatenate(v) if v else np.zeros((0, spec["shape"][0]), np.dtype(spec["dtype"])))
-            for (name, v), spec in zip(parts.items(), plan.read.values(), strict=True)}
+    data = {}
+    for name, spec in plan.read.items():  # one feature at a time: its parts are freed as it is joined
+        pieces = parts.pop(name)
+        data[name] = np.concatenate(pieces) if pieces else np.zeros((0, spec["shape"][0]), np.dtype(spec["dtype"]))
+        del pieces
     index = data["index"][:, 0].astype(np.int64)
+    if len(index) == total and np.array_equal(index, np.arange(total)):
+        return data  # the files hold the frames in index order (as the writer writes them): no copy
     order = np.argsort(index, kind="stable")
     if len(index) != total or not np.array_equal(index[order], np.arange(total)):
         raise DatasetFormatError(f"{len(index)} frames with index < {total}, expected exactly 0..{total - 1}",
@@ -203,7 +209,7 @@ def _columns(plan: FeaturePlan, arrays: dict[str, np.ndarray], notes: list[str])
     for name in ("episode_index", "frame_index"):
         data[name] = arrays[name][:, 0].astype(np.int64)
     data["timestamp"] = arrays["timestamp"][:, 0].astype(np.float32)
-    state = arrays["observation.state"].astype(np.float32)
+    state = arrays["observation.state"].astype(np.float32, copy=False)
     for j, name in zip(plan.state_index, STATE_NAMES, strict=True):
         data[name] = state[:, j]
     stored_bin = arrays.get(ANGLE_BIN_FEATURE)
@@ -225,7 +231,7 @@ def _columns(plan: FeaturePlan, arrays: dict[str, np.ndarray], notes: list[str])
     for name, spec in EPISODE_FEATURES.items():
         if not name.startswith("privileged.") or name not in arrays:
             continue
-        values = arrays[name].astype(np.dtype(spec["dtype"]))
+        values = arrays[name].astype(np.dtype(spec["dtype"]), copy=False)
         if values.size and np.isnan(values).all():
             unmeasured.append(name)
             continue
