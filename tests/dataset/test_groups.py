@@ -46,6 +46,17 @@ def test_consecutive_identical_frames_merge_keeping_labels():
     assert groups["M"].dtype == np.int64 and list(groups["object"]) == ["obj0"] * 4 + ["obj1"] * 2
 
 
+def test_shuffled_frames_give_the_groups_of_sorted_ones():
+    """groups_view sorts only frames that are out of order (the reader's are not); the result is the same."""
+    rng = np.random.default_rng(0)
+    rows = [(ep, 1 + ep % 3, int(n), int(a), 0, int(o)) for ep in range(6) for n, a, o in
+            zip(np.sort(rng.integers(0, 9, 30)), rng.integers(0, 2, 30), np.sort(rng.integers(0, 3, 30)), strict=True)]
+    frames = _frames(rows)
+    shuffled = frames.sample(frac=1.0, random_state=1)
+    pd.testing.assert_frame_equal(groups_view(shuffled), groups_view(frames), check_exact=True)
+    assert len(groups_view(frames.iloc[:0])) == 0
+
+
 def test_groups_follow_time_order_not_row_order():
     frames = _frames([(0, 1, 0, 0, 0, 0), (0, 1, 0, 1, 0, 0), (0, 1, 0, 0, 0, 0)])
     assert len(groups_view(frames.iloc[::-1])) == 3
