@@ -1,5 +1,6 @@
-"""``graspprim catalog import`` and ``graspprim catalog check``: bring your own objects.
+"""``graspprim catalog import``, ``check`` and ``vary``: bring your own objects, or vary the ones you have.
 
+``vary`` writes varied copies of a catalog's rigid objects (:mod:`graspprim.sim_collect.world.catalog_vary`).
 ``import`` turns OBJ/STL/PLY meshes and URDF files into a catalog YAML (reading, extents and mass only: fast).
 ``check`` compiles every object of a catalog, decomposing each non-convex mesh into convex parts the first time
 (a progress bar with the time per object; the parts are cached), rests it on the table, and prints its
@@ -94,3 +95,27 @@ def check(
     console.print(f"{len(rows) - len(bad)}/{len(rows)} ok in {time.perf_counter() - t0:.1f} s")
     if bad:
         raise typer.Exit(1)
+
+
+@app.command("vary")
+def vary(
+    catalog: Path = typer.Argument(None, help="Catalog YAML to vary (default: the shipped default catalog)."),
+    out: Path = typer.Option(..., "--out", help="The catalog YAML to write: the originals, then the copies."),
+    copies: int = typer.Option(2, "--copies", min=0, help="Varied copies of each rigid box/cylinder/sphere/"
+                                                          "ellipsoid/capsule object (soft and mesh objects: none)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the copies' draws (same seed, same file)."),
+    size: tuple[float, float] = typer.Option((0.8, 1.25), "--size", help="Range of each dimension's factor."),
+    density: tuple[float, float] = typer.Option((0.7, 1.4), "--density",
+                                                help="Range of the density factor (the mass also follows the volume)."),
+    friction: tuple[float, float] = typer.Option((0.8, 1.25), "--friction", help="Range of the friction factor."),
+) -> None:
+    """Write a catalog with varied copies of every rigid object (sizes, mass, friction): more objects to train on."""
+    from graspprim.sim_collect.world.catalog import load_catalog
+    from graspprim.sim_collect.world.catalog_vary import VaryRanges, vary_catalog, write_varied
+
+    objects = load_catalog(catalog)
+    entries = vary_catalog(objects, copies, seed, VaryRanges(size=size, density=density, friction=friction))
+    write_varied(entries, out, str(catalog) if catalog else "default", copies, seed)
+    varied = load_catalog(out)  # the written catalog must load: the same checks as every command's
+    typer.echo(f"wrote {out}: {len(varied)} objects ({len(objects)} originals, {len(varied) - len(objects)} "
+               f"varied copies); next: graspprim collect --objects {out} ...")
