@@ -132,7 +132,8 @@ def main() -> None:
     replay = Replay(frames)
     y = (frames["outcome"].to_numpy() == 1).astype(np.int64)
     starts = group_starts(frames)
-    oracle = float(np.mean([(replay.outcome[a:b + 1] == 1).any() for a, b in zip(replay.first, replay.last, strict=True)]))
+    spans = zip(replay.first, replay.last, strict=True)
+    oracle = float(np.mean([(replay.outcome[a:b + 1] == 1).any() for a, b in spans]))
     rows: list[dict] = []
     print(f"{len(replay.episodes)} executions, {len(frames)} frames, {int(starts.sum())} groups; "
           f"first-hold oracle {oracle:.3f}")

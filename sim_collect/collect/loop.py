@@ -17,7 +17,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from graspprim.dataset.schema import EpisodeRecord
-from graspprim.sim_collect.collect.episode import DEFAULT_PRIMITIVE_MIX, EpisodePlan, EpisodeResult, plan_episodes, run_episode
+from graspprim.sim_collect.collect.episode import (
+    DEFAULT_PRIMITIVE_MIX,
+    EpisodePlan,
+    EpisodeResult,
+    plan_episodes,
+    run_episode,
+)
 from graspprim.sim_collect.errors import ConfigError
 from graspprim.sim_collect.world.catalog import ObjectSpec, find_object, load_catalog
 
