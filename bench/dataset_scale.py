@@ -1,21 +1,22 @@
-"""Cost growth of the dataset writer with the dataset's size: synthetic episodes through the real writer.
+"""Cost growth of the dataset writer and of reading back with the dataset's size: synthetic episodes.
 
 For each N, one fresh subprocess stages N synthetic 150-frame episodes through :class:`DatasetWriter` and
-consolidates every 25 of them with ``min_growth=0.25``, as ``graspprim collect`` does, then reads the result
-back. It reports:
+consolidates every 25 of them with ``min_growth=0.25``, as ``graspprim collect`` does. Then, each in its own
+fresh process (wall time and peak RSS from ``os.wait4`` of that process alone), it runs ``graspprim dataset
+info``, ``load_frames`` + ``groups_view`` and ``graspprim train --model dt`` on the result. It reports:
 
 * ``stage_s`` / ``consolidate_s``: wall time in ``add_episode`` / ``consolidate`` over the whole run;
 * ``s_per_1000_first`` / ``s_per_1000_last``: writer seconds (stage + consolidate) per 1000 episodes over the
   first and the last 10 % of the run — the marginal cost, which stays flat when the total grows linearly;
-* ``info_s`` (``graspprim dataset info``'s numbers), ``groups_view_s``: reading the dataset back;
-* ``writer_peak_rss_mb`` / ``peak_rss_mb``: the subprocess's peak resident memory (``ru_maxrss``) after
-  writing, and after reading back as well.
+* ``writer_peak_rss_mb``: the writer subprocess's peak resident memory (``ru_maxrss``, MB);
+* ``info_s`` / ``info_rss_mb``, ``groups_view_s`` / ``groups_rss_mb`` (and ``groups``, the paper-style group
+  count), ``train_dt_s`` / ``train_dt_rss_mb``: reading the dataset back (``--no-read`` skips them).
 
 ``--writer FILE`` measures another ``DatasetWriter`` (e.g. the previous revision's) for a side-by-side baseline.
+Synthetic episode generation is timed apart (``make_s``) and excluded from the writer's numbers. The table is
+printed, written as JSON and plotted (``dataset_scale.png``: s per 1000 episodes and peak RSS against N).
 
-Synthetic episode generation is timed apart (``make_s``) and excluded from the writer's numbers.
-
-    python bench/dataset_scale.py [--sizes 1000 10000] [--frames 150] [--every 25] [--label after]
+    python bench/dataset_scale.py [--sizes 1000 10000 50000] [--frames 150] [--every 25] [--label after]
 """
 
 from __future__ import annotations
@@ -79,21 +80,21 @@ writer_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 tail = max(1, n // 10)
 per_first = marks[tail - 1] / tail * 1000
 per_last = (marks[-1] - marks[-1 - tail]) / tail * 1000
-info_s = groups_s = n_groups = None
-if "--no-read" not in sys.argv:
-    from graspprim.dataset.cli import summarize
-    from graspprim.dataset.reader import groups_view, load_frames
-    t0 = time.perf_counter(); summary = summarize(root); info_s = time.perf_counter() - t0
-    t0 = time.perf_counter(); n_groups = len(groups_view(load_frames(root))); groups_s = time.perf_counter() - t0
 files = [p for p in root.rglob("*") if p.is_file()]
 print(json.dumps({"episodes": n, "frames_per_episode": frames, "consolidate_every": every, "make_s": make,
                   "stage_s": stage, "consolidate_s": cons, "writer_s": stage + cons,
-                  "s_per_1000_first": per_first, "s_per_1000_last": per_last, "info_s": info_s,
-                  "groups_view_s": groups_s, "groups": n_groups, "files": len(files),
+                  "s_per_1000_first": per_first, "s_per_1000_last": per_last, "files": len(files),
                   "staging_files": sum(1 for p in files if p.parent.name == "staging"),
                   "disk_mb": sum(p.stat().st_size for p in files) / 2**20,
-                  "writer_peak_rss_mb": writer_rss,
-                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+                  "writer_peak_rss_mb": writer_rss}))
+"""
+
+
+_GROUPS = r"""
+import json, sys
+from graspprim.dataset.groups import groups_view
+from graspprim.dataset.reader import load_frames
+print(json.dumps({"groups": len(groups_view(load_frames(sys.argv[1])))}))
 """
 
 
@@ -101,23 +102,92 @@ def _fmt(value: float | None, spec: str) -> str:
     return "-" if value is None else format(value, spec)
 
 
-def run_size(n: int, frames: int, every: int, read: bool = True, writer: str = "", min_growth: float = 0.25) -> dict:
-    """Stage and consolidate ``n`` episodes in a fresh subprocess; its JSON line plus the wall time."""
-    with tempfile.TemporaryDirectory() as tmp:
+def _measured(argv: list[str]) -> tuple[str, float, float]:
+    """Run ``argv`` to its end; its stdout, wall time (s) and peak RSS (MB, from ``os.wait4`` of it alone)."""
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
         t0 = time.perf_counter()
-        argv = [str(Path(tmp) / "ds"), str(n), str(frames), str(every), writer, str(min_growth),
-                *([] if read else ["--no-read"])]
-        proc = subprocess.run([sys.executable, "-c", _CHILD, *argv],
-                              capture_output=True, text=True, check=False, env={**os.environ, "PYTHONHASHSEED": "0"})
+        proc = subprocess.Popen(argv, stdout=out, stderr=err, text=True, env={**os.environ, "PYTHONHASHSEED": "0"})
+        _, status, usage = os.wait4(proc.pid, 0)
         wall = time.perf_counter() - t0
-    if proc.returncode != 0:
-        raise RuntimeError(f"N={n} failed:\n{proc.stderr[-3000:]}")
-    return {**json.loads(proc.stdout.strip().splitlines()[-1]), "wall_s": wall}
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        if proc.returncode != 0:
+            raise RuntimeError(f"{argv[:4]} failed ({proc.returncode}):\n{err.read()[-3000:]}")
+        return out.read(), wall, usage.ru_maxrss / 1024
+
+
+def _read_back(root: Path, tmp: Path) -> dict:
+    """``dataset info``, ``load_frames`` + ``groups_view`` and ``train --model dt`` on ``root``, each in its own
+    process: wall time (s) and peak RSS (MB) of each."""
+    cli = [sys.executable, "-m", "graspprim.cli"]
+    _, info_s, info_rss = _measured([*cli, "dataset", "info", str(root), "--json"])
+    out, groups_s, groups_rss = _measured([sys.executable, "-c", _GROUPS, str(root)])
+    _, train_s, train_rss = _measured([*cli, "train", str(root), "--model", "dt", "--out", str(tmp / "dt"),
+                                       "--cv-folds", "0"])
+    return {"info_s": info_s, "info_rss_mb": info_rss, "groups_view_s": groups_s, "groups_rss_mb": groups_rss,
+            "groups": json.loads(out.strip().splitlines()[-1])["groups"], "train_dt_s": train_s,
+            "train_dt_rss_mb": train_rss}
+
+
+def run_size(n: int, frames: int, every: int, read: bool = True, writer: str = "", min_growth: float = 0.25,
+             keep: Path | None = None) -> dict:
+    """Stage and consolidate ``n`` episodes in a fresh subprocess, then (``read``) read the result back in others;
+    the writer's JSON line, its wall time and the read-back numbers (``None`` when not ``read``). The dataset is
+    written to ``keep/ds_<n>`` and kept there when ``keep`` is given."""
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(keep) / f"ds_{n}" if keep else Path(tmp) / "ds"
+        if root.exists():
+            raise FileExistsError(f"{root} exists; the writer needs a fresh folder")
+        argv = [str(root), str(n), str(frames), str(every), writer, str(min_growth)]
+        out, wall, _ = _measured([sys.executable, "-c", _CHILD, *argv])
+        row = {**json.loads(out.strip().splitlines()[-1]), "wall_s": wall}
+        none = dict.fromkeys(("info_s", "info_rss_mb", "groups_view_s", "groups_rss_mb", "groups", "train_dt_s",
+                              "train_dt_rss_mb"))
+        return {**row, **(_read_back(root, Path(tmp)) if read else none)}
+
+
+_COLUMNS = [  # title, key, width, decimals of the printed table
+    ("N", "episodes", 7, 0), ("stage s", "stage_s", 8, 1), ("consol. s", "consolidate_s", 9, 1),
+    ("s/1000 first", "s_per_1000_first", 12, 1), ("s/1000 last", "s_per_1000_last", 11, 1),
+    ("writer MB", "writer_peak_rss_mb", 9, 0), ("files", "files", 5, 0), ("info s", "info_s", 7, 1),
+    ("info MB", "info_rss_mb", 7, 0), ("groups", "groups", 8, 0), ("groups s", "groups_view_s", 8, 1),
+    ("groups MB", "groups_rss_mb", 9, 0), ("dt s", "train_dt_s", 6, 1), ("dt MB", "train_dt_rss_mb", 6, 0),
+]
+
+
+def _plot(rows: list[dict], path: Path) -> None:
+    """Seconds per 1000 episodes (writer, read-backs) and peak RSS of each step against N, log-log."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = [r["episodes"] for r in rows]
+    fig, (ax_t, ax_m) = plt.subplots(1, 2, figsize=(10, 4))
+    steps = [("writer", "writer_s", "writer_peak_rss_mb"), ("dataset info", "info_s", "info_rss_mb"),
+             ("load_frames + groups_view", "groups_view_s", "groups_rss_mb"),
+             ("train --model dt", "train_dt_s", "train_dt_rss_mb")]
+    for label, t_key, m_key in steps:
+        if all(r[t_key] is not None for r in rows):
+            ax_t.plot(n, [r[t_key] / r["episodes"] * 1000 for r in rows], "o-", label=label)
+            ax_m.plot(n, [r[m_key] for r in rows], "o-", label=label)
+    for ax, ylabel in ((ax_t, "seconds per 1000 episodes"), (ax_m, "peak RSS (MB)")):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("episodes N (150 frames each)")
+        ax.set_ylabel(ylabel)
+        ax.grid(True, which="both", alpha=0.3)
+    ax_t.legend(fontsize=8)
+    fig.suptitle("bench/dataset_scale.py: cost growth with the dataset's size")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000, 50000])
     parser.add_argument("--frames", type=int, default=150)
     parser.add_argument("--every", type=int, default=25)
     parser.add_argument("--no-read", action="store_true", help="Skip reading the dataset back (writer only).")
@@ -127,18 +197,15 @@ def main() -> None:
                         "e.g. from `git show a64df43:dataset/writer.py > /tmp/writer_head.py`.")
     parser.add_argument("--label", default="after", help="Name of this run in the JSON (e.g. before/after).")
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results")
+    parser.add_argument("--keep", type=Path, default=None, help="Write each dataset to KEEP/ds_<N> and keep it.")
     args = parser.parse_args()
     rows = []
-    header = (f"{'N':>7} {'stage s':>8} {'consol. s':>9} {'s/1000 first':>12} {'s/1000 last':>11} "
-              f"{'info s':>7} {'groups s':>8} {'files':>6} {'writer RSS MB':>13} {'peak RSS MB':>11}")
-    print(header, flush=True)
+    print(" ".join(f"{title:>{width}}" for title, _, width, _ in _COLUMNS), flush=True)
     for n in args.sizes:
         row = run_size(n, args.frames, args.every, read=not args.no_read, writer=args.writer,
-                       min_growth=args.min_growth)
+                       min_growth=args.min_growth, keep=args.keep)
         rows.append(row)
-        print(f"{n:>7} {row['stage_s']:>8.1f} {row['consolidate_s']:>9.1f} {row['s_per_1000_first']:>12.1f} "
-              f"{row['s_per_1000_last']:>11.1f} {_fmt(row['info_s'], '>7.1f')} {_fmt(row['groups_view_s'], '>8.1f')} "
-              f"{row['files']:>6} {row['writer_peak_rss_mb']:>13.0f} {row['peak_rss_mb']:>11.0f}", flush=True)
+        print(" ".join(_fmt(row[key], f">{width}.{digits}f") for _, key, width, digits in _COLUMNS), flush=True)
     base, top = rows[0], rows[-1]
     ratios = {"s_per_1000_last_over_first_size": top["s_per_1000_last"] / base["s_per_1000_last"],
               "writer_s_per_1000_over_first_size": (top["writer_s"] / top["episodes"]) / (base["writer_s"] /
@@ -149,7 +216,8 @@ def main() -> None:
     path = args.out / f"dataset_scale_{args.label}.json"
     path.write_text(json.dumps({"benchmark": "dataset_scale", "label": args.label, "sizes": rows,
                                 "ratios": ratios, "cpus": os.cpu_count()}, indent=2) + "\n")
-    print(f"wrote {path}")
+    _plot(rows, args.out / "dataset_scale.png")
+    print(f"wrote {path} and {args.out / 'dataset_scale.png'}")
 
 
 if __name__ == "__main__":
