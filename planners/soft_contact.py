@@ -36,20 +36,6 @@ def cross_section(vertices: np.ndarray, triangles: np.ndarray, z0: float, spacin
     return np.vstack(out)
 
 
-def contact_on_line(section: np.ndarray, origin: np.ndarray, u: np.ndarray, v: np.ndarray, offset: float,
-                    radius: float) -> tuple[int, np.ndarray] | None:
-    """First section point touched by a circle of ``radius`` sliding along the line origin + offset v + s u
-    from s = +inf towards -inf. Returns (index, circle centre (2,)) or None if the finger misses."""
-    rel = section - origin
-    lateral = rel @ v - offset
-    ok = np.abs(lateral) < radius
-    if not np.any(ok):
-        return None
-    s_touch = np.where(ok, rel @ u + np.sqrt(np.clip(radius**2 - lateral**2, 0.0, None)), -np.inf)
-    i = int(np.argmax(s_touch))
-    return i, origin + offset * v + s_touch[i] * u
-
-
 def quadric_geometry(
     points: np.ndarray, centre: np.ndarray, p: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
