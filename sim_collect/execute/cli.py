@@ -145,7 +145,8 @@ def execute(
     planner: list[str] = typer.Option([], "--planner", help="Also execute a geometric planner's grasp on the same "
                                       "trials, planned on the trial's depth view and executed by floating "
                                       "fingertips (repeatable): stability-ga (paper 002), three-finger (000), "
-                                      "flat-object (001, n/a where it does not apply). Adds planner:<name> rows."),
+                                      "flat-object (001, n/a where it does not apply), floating-visual (003, "
+                                      "on the trial's own silhouettes). Adds planner:<name> rows."),
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON instead of a table."),
 ) -> None:
     """Closed-loop execution: see, close until each policy says stop, lift 10 cm, hold 2 s, score; same trials.
