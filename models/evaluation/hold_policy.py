@@ -96,8 +96,20 @@ def tune_tau(make: Callable[[], Any], X: Any, groups: pd.DataFrame, train: np.nd
         return DEFAULT_TAU
     rows = groups.iloc[train]
     candidates = np.sort(np.asarray(grid, float))
-    rates = [policy_outcomes(rows, score, tau, confirm_frames)["overall"]["hold"] for tau in candidates]
+    rates = [_hold_rate(rows, confirm_decisions(rows, score >= tau, confirm_frames)) for tau in candidates]
     return float(candidates[int(np.argmax(rates))])  # ties go to the lowest
+
+
+def _hold_rate(rows: pd.DataFrame, stop: np.ndarray) -> float:
+    """Hold rate of stopping at the first ``stop`` of each execution (the last group's outcome without one):
+    :func:`policy_outcomes`'s overall hold rate, vectorised for the tuning loop; rows in episode/group order."""
+    episode = rows["episode_index"].to_numpy()
+    outcome = rows["outcome"].to_numpy()
+    n = len(episode)
+    starts = np.flatnonzero(np.r_[True, episode[1:] != episode[:-1]])
+    ends = np.r_[starts[1:], n] - 1
+    first = np.minimum.reduceat(np.where(stop, np.arange(n), n), starts)
+    return float(np.mean(outcome[np.where(first < n, first, ends)] == 1))
 
 
 def cross_val_hold(model: str, make: Callable[[], Any], X: Any, groups: pd.DataFrame, folds: Sequence[Fold],

@@ -162,3 +162,14 @@ def test_models_without_probabilities_are_refused(groups):
     X = hold_target(groups)[:, None].astype(float)
     with pytest.raises(ModelsError, match="predict_proba"):
         cross_val_hold("plain", NoProbaClassifier, X, groups, episode_folds(groups, 3, 0), "grouped_kfold")
+
+
+def test_the_tuning_loop_scores_exactly_as_policy_outcomes(groups):
+    """The vectorised hold rate tune_tau maximises is policy_outcomes' overall hold rate, for every tau and k."""
+    from graspprim.models.evaluation.hold_policy import _hold_rate
+
+    score = np.random.default_rng(0).random(len(groups))
+    for tau in TAU_GRID:
+        for k in (1, 3, 6, 9):
+            stop = confirm_decisions(groups, score >= tau, k)
+            assert _hold_rate(groups, stop) == pytest.approx(policy_outcomes(groups, score, tau, k)["overall"]["hold"])
