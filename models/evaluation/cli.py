@@ -11,10 +11,13 @@ The output folder gets ``metrics.json``, one PNG per figure and ``index.html``, 
 PNGs are embedded as data URIs, so it can be mailed on its own). By default every input set the data supports
 is run (``paper``, and ``paper+load`` when the datasets record the servo load ``L_Nm``); several datasets are
 stacked with a ``dataset`` column, scored per dataset and pooled, and add the leave-one-dataset-out split.
+Progress goes to stderr: a live bar on a terminal, else (a log file, CI) a plain line every ``--log-every``
+seconds, as ``graspprim collect`` prints.
 """
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
@@ -49,6 +52,9 @@ def report(
     folds: int = typer.Option(10, "--folds", min=2, help="Folds of the episode-grouped split (the paper's 10)."),
     inputs: str = typer.Option("", "--inputs", help="Comma-separated input sets, e.g. paper,paper+load (default: "
                                "every set the datasets support; paper+load needs the servo load L_Nm)."),
+    log_every: float = typer.Option(5.0, "--log-every", min=0.1,
+                                    help="When stderr is not a terminal (a log file, CI), print a plain progress "
+                                         "line every this many seconds instead of the live bar."),
 ) -> None:
     """Cross-validate the stop classifiers (episode-grouped k-fold and leave-objects-out) and write a report."""
     from rich.console import Console
@@ -63,12 +69,22 @@ def report(
     sets = parse_inputs(inputs) if inputs.strip() else None
     config = ReportConfig(models=parse_models(models), seed=seed, folds=folds, inputs=sets)
     groups = load_groups([Path(d) for d in datasets], "paper+load" if sets and "paper+load" in sets else None)
-    columns = (TextColumn("[bold]{task.description:<34}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
-    with Progress(*columns, console=console) as progress:
-        task = progress.add_task("cross-validation", total=planned_steps(config, groups))
-        result = build_report(groups, config,
-                              progress=lambda what: progress.update(task, advance=1, description=what))
-        progress.update(task, description="figures and page")
+    if sys.stderr.isatty():
+        columns = (TextColumn("[bold]{task.description:<34}"), BarColumn(), MofNCompleteColumn(),
+                   TimeElapsedColumn())
+        with Progress(*columns, console=console) as progress:
+            task = progress.add_task("cross-validation", total=planned_steps(config, groups))
+            result = build_report(groups, config,
+                                  progress=lambda what: progress.update(task, advance=1, description=what))
+            progress.update(task, description="figures and page")
+            paths = write_report(result, out, runtime_s=time.perf_counter() - start)
+    else:
+        from graspprim.sim_collect.collect.progress import ProgressLine
+
+        line = ProgressLine(planned_steps(config, groups), label="report", unit="steps", every_s=log_every)
+        line.start(0)
+        result = build_report(groups, config, progress=lambda _what: line.advance())
+        line.finish()
         paths = write_report(result, out, runtime_s=time.perf_counter() - start)
     console.print(f"wrote {paths['html']} and {paths['metrics']} ({len(paths) - 2} PNGs) "
                   f"in {time.perf_counter() - start:.0f} s")
