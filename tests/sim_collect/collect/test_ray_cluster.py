@@ -1,10 +1,10 @@
 """``graspprim collect --backend ray --address`` against a real Ray cluster of separate processes on loopback.
 
-The cluster is started as a user would start one (``ray start --head``; see :func:`loopback_cluster` for why it
-is one node on loopback), the collection runs through the CLI in its own process, and the test checks that the
-files are those of a local collection, that a Ray worker process SIGKILLed mid-task is retried (every episode
-exactly once), and that a SIGKILLed driver resumed with ``--resume`` against the same cluster finishes with the
-same bytes.
+The cluster is started as a user would start one (``ray start --head --num-cpus 1`` and one ``ray start --address
+--num-cpus 1`` node, both on loopback: see :func:`loopback_cluster`), the collection runs through the CLI in
+its own process, and the test checks that the files are those of a local collection, that a Ray worker process
+SIGKILLed mid-task is retried (every episode exactly once), and that a SIGKILLed driver resumed with ``--resume``
+against the same cluster finishes with the same bytes.
 
 The cluster is torn down by process id: every process whose command line names this test's own Ray temp folder,
 and their children. (``ray stop`` would also stop any other Ray instance on the machine.)
@@ -71,7 +71,8 @@ def _cluster_pids(temp_dir: Path) -> dict[int, str]:
     return {pid: procs[pid][1] for pid in mine}
 
 
-def _stop_cluster(temp_dir: Path) -> None:
+def stop_cluster(temp_dir: Path) -> None:
+    """SIGTERM, then SIGKILL, every process of the cluster rooted in ``temp_dir``; waits until they are gone."""
     for sig, wait_s in ((signal.SIGTERM, 5.0), (signal.SIGKILL, 2.0)):
         pids = _cluster_pids(temp_dir)
         for pid in pids:
@@ -84,23 +85,45 @@ def _stop_cluster(temp_dir: Path) -> None:
             time.sleep(0.2)
 
 
-@contextmanager
-def loopback_cluster(temp_dir: Path, cpus: int = 2) -> Iterator[str]:
-    """A Ray head node of ``cpus`` CPUs bound to 127.0.0.1, started by ``ray start``; yields its address.
+# `ray start` for a worker node on loopback: Ray 2.61 swaps 127.0.0.1 for the machine's address unless
+# RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0, and with that set it refuses to start a worker node; this keeps the node
+# address as given (and nothing else differs from the `ray start` command).
+_LOOPBACK_NODE = r"""
+import sys
+from ray._private import services
+services.resolve_ip_for_localhost = lambda host: host
+services.get_node_ip_address = lambda address=None: "127.0.0.1"
+from ray.scripts.scripts import main
+sys.argv[0] = "ray"
+main()
+"""
 
-    ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` is what keeps Ray 2.61 on loopback (without it, it replaces
-    127.0.0.1 by the machine's address); with it, Ray refuses ``ray start --address`` for extra nodes, so the
-    cluster on loopback is one node. Its GCS, raylet and workers are processes apart from the driver.
+
+@contextmanager
+def loopback_cluster(temp_dir: Path, cpus: int = 2, worker_nodes: int = 0) -> Iterator[str]:
+    """A Ray cluster bound to 127.0.0.1, started by ``ray start``: a head node of ``cpus`` CPUs and
+    ``worker_nodes`` nodes of one CPU each (``ray start --address``); yields the head's address.
+
+    ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` is what keeps the head on loopback (without it, Ray 2.61 replaces
+    127.0.0.1 by the machine's address); a worker node is started by the same ``ray start`` through
+    :data:`_LOOPBACK_NODE`, which keeps 127.0.0.1 without that variable (with it, Ray refuses extra nodes).
+    Every node's GCS or raylet and its workers are processes apart from the driver.
     """
     port = _free_port()
     env = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0"}
+    common = ["--node-ip-address=127.0.0.1", "--disable-usage-stats", f"--temp-dir={temp_dir}"]
+    starts = [([str(RAY), "start", "--head", f"--port={port}", f"--num-cpus={cpus}", "--include-dashboard=false",
+                *common], env)]
+    starts += [([sys.executable, "-c", _LOOPBACK_NODE, "start", f"--address=127.0.0.1:{port}", "--num-cpus=1",
+                 *common], {k: v for k, v in env.items() if k != "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"})] * worker_nodes
     try:
-        subprocess.run([str(RAY), "start", "--head", f"--port={port}", f"--num-cpus={cpus}",
-                        "--include-dashboard=false", "--node-ip-address=127.0.0.1", "--disable-usage-stats",
-                        f"--temp-dir={temp_dir}"], check=True, env=env, capture_output=True, timeout=START_TIMEOUT_S)
+        for argv, node_env in starts:
+            proc = subprocess.run(argv, env=node_env, capture_output=True, text=True, timeout=START_TIMEOUT_S)
+            if proc.returncode != 0:
+                raise RuntimeError(f"ray start failed ({proc.returncode}):\n{proc.stderr[-3000:]}{proc.stdout[-2000:]}")
         yield f"127.0.0.1:{port}"
     finally:
-        _stop_cluster(temp_dir)
+        stop_cluster(temp_dir)
         shutil.rmtree(temp_dir, ignore_errors=True)
 
 
@@ -132,7 +155,7 @@ def test_cluster_collect_is_local_bytes_through_worker_and_driver_kills(tmp_path
     collect(CollectConfig(out=tmp_path / "local", episodes=EPISODES, seed=SEED, objects=catalog, workers=2))
     local = _dataset_files(tmp_path / "local")
     temp_dir = Path(f"/tmp/gp-ray-{os.getpid()}")  # short: Ray's socket paths must fit in 107 bytes
-    with loopback_cluster(temp_dir) as address:
+    with loopback_cluster(temp_dir, cpus=1, worker_nodes=1) as address:  # 3 processes: head, node, driver
         # 1. A Ray worker process is SIGKILLed while it runs an episode: Ray runs the task again.
         proc = subprocess.Popen(_cli(tmp_path / "ray", catalog, address), stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True, start_new_session=True)
