@@ -36,7 +36,48 @@ class FirstContactPolicy(Policy):
         return bool(np.any(obs.T))
 
 
-class FixedAnglePolicy(Policy):
+class _PerPrimitiveSetting(Policy):
+    """Stop once an observed quantity reaches the setting tuned for the trial's primitive.
+
+    Subclasses name the quantity (:meth:`reading`), the setting's type and how the errors and
+    :meth:`describe` call it.
+
+    Args:
+        table: primitive name -> setting.
+    """
+
+    _cast: type = float
+    _setting: str  # the table's values, in messages ("angle bin", "load setting")
+    _missing: str  # "no <this> for primitive ..."
+    _describe_key: str
+
+    def __init__(self, table: dict[str, Any]) -> None:
+        if not table:
+            raise ConfigError(f"{self.name} needs a non-empty primitive -> {self._setting} table")
+        self.table = {str(k): self._cast(v) for k, v in table.items()}
+        self._target: Any = None
+
+    def reset(self, context: TrialContext | None = None) -> None:
+        self._target = None
+        if context is not None:
+            if context.primitive not in self.table:
+                raise ConfigError(f"{self.name} has no {self._missing} for primitive {context.primitive!r} "
+                                  f"(tuned for {sorted(self.table)})")
+            self._target = self.table[context.primitive]
+
+    def reading(self, obs: Observation) -> Any:
+        """The observed quantity compared with the setting."""
+        raise NotImplementedError
+
+    def decide(self, obs: Observation) -> bool:
+        target = self._target if self._target is not None else self.table[PRIMITIVE_OF_CODE[int(obs.M)]]
+        return self.reading(obs) >= target
+
+    def describe(self) -> dict[str, Any]:
+        return {"kind": self.name, self._describe_key: dict(sorted(self.table.items()))}
+
+
+class FixedAnglePolicy(_PerPrimitiveSetting):
     """Stop at the first frame whose angle bin reaches the primitive's tuned bin.
 
     Args:
@@ -44,27 +85,10 @@ class FixedAnglePolicy(Policy):
     """
 
     name = "fixed-angle"
+    _cast, _setting, _missing, _describe_key = int, "angle bin", "angle", "angle_bin"
 
-    def __init__(self, table: dict[str, int]) -> None:
-        if not table:
-            raise ConfigError("fixed-angle needs a non-empty primitive -> angle bin table")
-        self.table = {str(k): int(v) for k, v in table.items()}
-        self._bin: int | None = None
-
-    def reset(self, context: TrialContext | None = None) -> None:
-        self._bin = None
-        if context is not None:
-            if context.primitive not in self.table:
-                raise ConfigError(f"fixed-angle has no angle for primitive {context.primitive!r} "
-                                  f"(tuned for {sorted(self.table)})")
-            self._bin = self.table[context.primitive]
-
-    def decide(self, obs: Observation) -> bool:
-        target = self._bin if self._bin is not None else self.table[PRIMITIVE_OF_CODE[int(obs.M)]]
-        return int(obs.A_bin) >= target
-
-    def describe(self) -> dict[str, Any]:
-        return {"kind": self.name, "angle_bin": dict(sorted(self.table.items()))}
+    def reading(self, obs: Observation) -> int:
+        return int(obs.A_bin)
 
 
 def tune_fixed_angle(frames) -> dict[str, int]:
@@ -100,7 +124,7 @@ def tune_fixed_angle(frames) -> dict[str, int]:
     return table
 
 
-class ForceLimitPolicy(Policy):
+class ForceLimitPolicy(_PerPrimitiveSetting):
     """Stop once the servo load reaches the primitive's force setting (the industrial gripper's rule).
 
     "Close until the motor current reaches the force setting" is how an electric parallel gripper detects and
@@ -111,27 +135,10 @@ class ForceLimitPolicy(Policy):
     """
 
     name = "force-limit"
+    _cast, _setting, _missing, _describe_key = float, "load setting", "setting", "load_setting_nm"
 
-    def __init__(self, table: dict[str, float]) -> None:
-        if not table:
-            raise ConfigError("force-limit needs a non-empty primitive -> load setting table")
-        self.table = {str(k): float(v) for k, v in table.items()}
-        self._limit_nm: float | None = None
-
-    def reset(self, context: TrialContext | None = None) -> None:
-        self._limit_nm = None
-        if context is not None:
-            if context.primitive not in self.table:
-                raise ConfigError(f"force-limit has no setting for primitive {context.primitive!r} "
-                                  f"(tuned for {sorted(self.table)})")
-            self._limit_nm = self.table[context.primitive]
-
-    def decide(self, obs: Observation) -> bool:
-        limit = self._limit_nm if self._limit_nm is not None else self.table[PRIMITIVE_OF_CODE[int(obs.M)]]
-        return float(obs.L_nm) >= limit
-
-    def describe(self) -> dict[str, Any]:
-        return {"kind": self.name, "load_setting_nm": dict(sorted(self.table.items()))}
+    def reading(self, obs: Observation) -> float:
+        return float(obs.L_nm)
 
 
 def tune_force_limit(frames, n_candidates: int = 200) -> dict[str, float]:
