@@ -28,6 +28,7 @@ import pandas as pd
 from sklearn.model_selection import GroupKFold, StratifiedGroupKFold
 
 __all__ = ["DATASET_SPLIT", "REQUIRED_COLUMNS", "SPLIT_NAMES", "Fold", "OutOfFold", "best_hold_threshold",
+           "first_stop_hold_rate",
            "check_groups", "cross_val_predict", "dataset_folds", "episode_folds", "hold_rate_threshold",
            "inner_scores", "n_datasets", "object_folds", "split_folds", "splits_for"]
 
@@ -262,20 +263,33 @@ def cross_val_predict(model: str, make: Callable[[], Any], X: Any, y: np.ndarray
                      y_pred_tuned=tuned if with_tuning else None)
 
 
+def _episode_spans(episode: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """First and last row of each episode; rows must be in episode order."""
+    starts = np.flatnonzero(np.r_[True, episode[1:] != episode[:-1]])
+    return starts, np.r_[starts[1:], len(episode)] - 1
+
+
+def _first_stop_hold_rate(stop: np.ndarray, outcome: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> float:
+    """Share of episodes whose first ``stop`` row (the last row without one) holds."""
+    n = len(stop)
+    first = np.minimum.reduceat(np.where(stop, np.arange(n), n), starts)
+    return float(np.mean(outcome[np.where(first < n, first, ends)] == 1))
+
+
+def first_stop_hold_rate(stop: np.ndarray, outcome: np.ndarray, episode: np.ndarray) -> float:
+    """Hold rate of stopping at each episode's first ``stop`` row (its last row's outcome without one): the
+    overall hold rate of :func:`~graspprim.models.evaluation.metrics.first_stop_outcomes`, vectorised for
+    tuning loops; rows must be in episode/group order."""
+    return _first_stop_hold_rate(np.asarray(stop, bool), np.asarray(outcome), *_episode_spans(np.asarray(episode)))
+
+
 def _hold_rates(score: np.ndarray, outcome: np.ndarray, episode: np.ndarray, thresholds: np.ndarray) -> np.ndarray:
     """Stop-at-first-positive hold rate for each threshold; rows must be in episode/group order."""
-    starts = np.flatnonzero(np.r_[True, episode[1:] != episode[:-1]])
-    ends = np.r_[starts[1:], len(score)] - 1
+    starts, ends = _episode_spans(episode)
     prefix_max = np.empty_like(score)
     for a, b in zip(starts, ends + 1, strict=True):  # one pass per episode; episodes are few
         prefix_max[a:b] = np.maximum.accumulate(score[a:b])
-    idx = np.arange(len(score))
-    rates = np.empty(len(thresholds))
-    for j, th in enumerate(thresholds):
-        first = np.minimum.reduceat(np.where(prefix_max >= th, idx, len(score)), starts)
-        stop_at = np.where(first < len(score), first, ends)
-        rates[j] = np.mean(outcome[stop_at] == 1)
-    return rates
+    return np.array([_first_stop_hold_rate(prefix_max >= th, outcome, starts, ends) for th in thresholds])
 
 
 def inner_scores(make: Callable[[], Any], X: Any, y: np.ndarray, groups: pd.DataFrame, train: np.ndarray,

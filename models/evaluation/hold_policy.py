@@ -30,7 +30,7 @@ import numpy.typing as npt
 import pandas as pd
 from sklearn.metrics import roc_auc_score
 
-from graspprim.models.evaluation.cv import Fold, OutOfFold, cross_val_predict, inner_scores
+from graspprim.models.evaluation.cv import Fold, OutOfFold, cross_val_predict, first_stop_hold_rate, inner_scores
 from graspprim.models.evaluation.metrics import confirm_decisions, first_stop_outcomes, outcome_rates
 
 __all__ = ["CONFIRM_FRAMES", "DEFAULT_TAU", "POLICY", "TAU_GRID", "cross_val_hold", "hold_policy_scores",
@@ -96,20 +96,10 @@ def tune_tau(make: Callable[[], Any], X: Any, groups: pd.DataFrame, train: np.nd
         return DEFAULT_TAU
     rows = groups.iloc[train]
     candidates = np.sort(np.asarray(grid, float))
-    rates = [_hold_rate(rows, confirm_decisions(rows, score >= tau, confirm_frames)) for tau in candidates]
+    outcome, episode = rows["outcome"].to_numpy(), rows["episode_index"].to_numpy()
+    rates = [first_stop_hold_rate(confirm_decisions(rows, score >= tau, confirm_frames), outcome, episode)
+             for tau in candidates]
     return float(candidates[int(np.argmax(rates))])  # ties go to the lowest
-
-
-def _hold_rate(rows: pd.DataFrame, stop: np.ndarray) -> float:
-    """Hold rate of stopping at the first ``stop`` of each execution (the last group's outcome without one):
-    :func:`policy_outcomes`'s overall hold rate, vectorised for the tuning loop; rows in episode/group order."""
-    episode = rows["episode_index"].to_numpy()
-    outcome = rows["outcome"].to_numpy()
-    n = len(episode)
-    starts = np.flatnonzero(np.r_[True, episode[1:] != episode[:-1]])
-    ends = np.r_[starts[1:], n] - 1
-    first = np.minimum.reduceat(np.where(stop, np.arange(n), n), starts)
-    return float(np.mean(outcome[np.where(first < n, first, ends)] == 1))
 
 
 def cross_val_hold(model: str, make: Callable[[], Any], X: Any, groups: pd.DataFrame, folds: Sequence[Fold],

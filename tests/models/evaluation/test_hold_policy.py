@@ -8,7 +8,7 @@ import pytest
 from sklearn.tree import DecisionTreeClassifier
 
 from graspprim.models.errors import ModelsError
-from graspprim.models.evaluation.cv import check_groups, episode_folds, object_folds
+from graspprim.models.evaluation.cv import check_groups, episode_folds, first_stop_hold_rate, object_folds
 from graspprim.models.evaluation.hold_policy import (
     CONFIRM_FRAMES,
     TAU_GRID,
@@ -166,10 +166,9 @@ def test_models_without_probabilities_are_refused(groups):
 
 def test_the_tuning_loop_scores_exactly_as_policy_outcomes(groups):
     """The vectorised hold rate tune_tau maximises is policy_outcomes' overall hold rate, for every tau and k."""
-    from graspprim.models.evaluation.hold_policy import _hold_rate
-
     score = np.random.default_rng(0).random(len(groups))
     for tau in TAU_GRID:
         for k in (1, 3, 6, 9):
             stop = confirm_decisions(groups, score >= tau, k)
-            assert _hold_rate(groups, stop) == pytest.approx(policy_outcomes(groups, score, tau, k)["overall"]["hold"])
+            rate = first_stop_hold_rate(stop, groups["outcome"].to_numpy(), groups["episode_index"].to_numpy())
+            assert rate == pytest.approx(policy_outcomes(groups, score, tau, k)["overall"]["hold"])
