@@ -210,8 +210,10 @@ def confirm_decisions(groups: pd.DataFrame, positive: npt.ArrayLike, frames: int
     episode = groups["episode_index"].to_numpy()
     n_frames = (groups["n_frames"].to_numpy(np.int64) if "n_frames" in groups else np.ones(len(pos), np.int64))
     run_start = np.r_[True, (episode[1:] != episode[:-1]) | ~pos[:-1]] if len(pos) else np.zeros(0, bool)
-    counted = np.cumsum(np.where(pos, n_frames, 0))
-    base = (counted - np.where(pos, n_frames, 0))[np.maximum.accumulate(np.where(run_start, np.arange(len(pos)), 0))]
+    positive_frames = np.where(pos, n_frames, 0)
+    counted = np.cumsum(positive_frames)
+    # frames counted before each run began, spread over the run's rows
+    base = (counted - positive_frames)[np.maximum.accumulate(np.where(run_start, np.arange(len(pos)), 0))]
     return pos & (counted - base >= frames)
 
 
