@@ -111,11 +111,13 @@ def vary(
 ) -> None:
     """Write a catalog with varied copies of every rigid object (sizes, mass, friction): more objects to train on."""
     from graspprim.sim_collect.world.catalog import load_catalog
-    from graspprim.sim_collect.world.catalog_vary import VaryRanges, vary_catalog, write_varied
+    from graspprim.sim_collect.world.catalog_import import write_catalog
+    from graspprim.sim_collect.world.catalog_vary import VaryRanges, vary_catalog
 
     objects = load_catalog(catalog)
     entries = vary_catalog(objects, copies, seed, VaryRanges(size=size, density=density, friction=friction))
-    write_varied(entries, out, str(catalog) if catalog else "default", copies, seed)
+    write_catalog(entries, out, header=f"Varied by `graspprim catalog vary {catalog or 'default'} --copies {copies} "
+                                       f"--seed {seed}`; SI units (m, kg, N).")
     varied = load_catalog(out)  # the written catalog must load: the same checks as every command's
     typer.echo(f"wrote {out}: {len(varied)} objects ({len(objects)} originals, {len(varied) - len(objects)} "
                f"varied copies); next: graspprim collect --objects {out} ...")

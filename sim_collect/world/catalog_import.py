@@ -77,12 +77,13 @@ def import_objects(paths: list[Path], out: Path, options: ImportOptions | None =
     return entries
 
 
-def write_catalog(entries: list[dict], out: Path, sources: list[Path]) -> Path:
-    """Write ``entries`` as a catalog YAML at ``out`` (one flow mapping per object, a header naming the inputs)."""
+def write_catalog(entries: list[dict], out: Path, sources: list[Path] = (), header: str | None = None) -> Path:
+    """Write ``entries`` as a catalog YAML at ``out``: one flow mapping per object under a one-line comment,
+    ``header`` or, by default, one naming the imported ``sources``."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    lines = [f"# Imported by `graspprim catalog import` from {len(sources)} file(s); SI units (m, kg).",
-             "objects:"]
+    header = header or f"Imported by `graspprim catalog import` from {len(sources)} file(s); SI units (m, kg)."
+    lines = [f"# {header}", "objects:"]
     for entry in entries:
         lines.append("  - " + yaml.safe_dump(entry, default_flow_style=True, sort_keys=False, width=1000).strip())
     out.write_text("\n".join(lines) + "\n")

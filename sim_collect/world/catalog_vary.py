@@ -16,12 +16,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from graspprim.sim_collect.errors import CatalogError
 from graspprim.sim_collect.world.catalog import ObjectSpec
 
-__all__ = ["VARIED_SHAPES", "VaryRanges", "entry_of", "vary_catalog", "write_varied"]
+__all__ = ["VARIED_SHAPES", "VaryRanges", "entry_of", "vary_catalog"]
 
 #: How the volume grows with each dimension's factor (1 where not listed): a sphere's radius counts thrice,
 #: a cylinder's and a capsule's twice (a capsule's caps are taken as part of its cylinder).
@@ -107,14 +106,3 @@ def vary_catalog(objects: list[ObjectSpec], copies: int, seed: int = 0,
         for k in range(1, copies + 1):
             entries.append(_copy(obj, k, np.random.default_rng(np.random.SeedSequence([seed, i, k])), ranges))
     return entries
-
-
-def write_varied(entries: list[dict], out: Path, source: str, copies: int, seed: int) -> Path:
-    """Write ``entries`` as a catalog YAML (one flow mapping per object) with a header saying how it was made."""
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    lines = [f"# Varied by `graspprim catalog vary {source} --copies {copies} --seed {seed}`; SI units (m, kg, N).",
-             "objects:"]
-    lines += ["  - " + yaml.safe_dump(e, default_flow_style=True, sort_keys=False, width=1000).strip() for e in entries]
-    out.write_text("\n".join(lines) + "\n")
-    return out
