@@ -25,7 +25,7 @@ import pandas as pd
 from sklearn.model_selection import GroupKFold
 from sklearn.tree import DecisionTreeClassifier
 
-from graspprim.dataset.groups import GROUP_KEY_COLUMNS
+from graspprim.dataset.groups import groups_view
 from graspprim.dataset.reader import load_frames
 from graspprim.models.evaluation.hold_policy import TAU_GRID
 from graspprim.models.evaluation.metrics import confirm_decisions
@@ -53,13 +53,11 @@ def read_frames(paths: list[str]) -> pd.DataFrame:
 
 
 def group_starts(frames: pd.DataFrame) -> np.ndarray:
-    """True at the first frame of each paper-style group (the rows the report trains on)."""
-    keys = np.column_stack([np.rint(frames["M"].to_numpy()), frames[GROUP_KEY_COLUMNS[1:-1]].to_numpy() >= 0.5,
-                            frames["A_bin"].to_numpy()])
-    episode = frames["episode_index"].to_numpy()
-    new = np.ones(len(frames), bool)
-    new[1:] = (episode[1:] != episode[:-1]) | (keys[1:] != keys[:-1]).any(axis=1)
-    return new
+    """True at the first frame of each paper-style group (the rows the report trains on), as ``groups_view``
+    delimits them."""
+    groups = groups_view(frames)
+    first = pd.MultiIndex.from_arrays([groups["episode_index"], groups["frame_start"]])
+    return pd.MultiIndex.from_arrays([frames["episode_index"], frames["frame_index"]]).isin(first)
 
 
 class Replay:
