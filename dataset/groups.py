@@ -17,11 +17,15 @@ import pandas as pd
 from graspprim.dataset.errors import DatasetFormatError
 from graspprim.dataset.schema import LOAD_NAME, OUTCOME_HOLD, STATE_NAMES
 
-__all__ = ["GROUP_KEY_COLUMNS", "groups_view"]
+__all__ = ["FRAME_INPUTS", "GROUP_KEY_COLUMNS", "groups_view"]
 
 SWITCH_COLUMNS = [n for n in STATE_NAMES if n[0] in "TP"]
 GROUP_KEY_COLUMNS = ["M", *SWITCH_COLUMNS, "A_bin"]
 _CARRIED = ("object", "category", "primitive", "task")
+#: Every frame column :func:`groups_view` reads (or carries when present): what
+#: ``load_frames(root, columns=FRAME_INPUTS)`` needs to build for it, the privileged columns left unread.
+FRAME_INPUTS = ["episode_index", "frame_index", *GROUP_KEY_COLUMNS, "A_deg", "stop", "outcome", LOAD_NAME,
+                 *_CARRIED]
 
 
 def _require(frames: pd.DataFrame, columns: list[str]) -> None:
@@ -53,36 +57,53 @@ def groups_view(frames: pd.DataFrame) -> pd.DataFrame:
     order = _time_order(frames["episode_index"].to_numpy(np.int64), frames["frame_index"].to_numpy(np.int64))
 
     def column(name: str, dtype: type | None = None) -> np.ndarray:
-        """One column in episode then time order (only the columns used are ever copied)."""
+        """One whole column in episode then time order (a view when it is in order and of that dtype)."""
         values = frames[name].to_numpy(dtype)
         return values if order is None else values[order]
 
+    def at_first(name: str, dtype: type | None = None) -> np.ndarray:
+        """One column's values at each group's first frame, gathered before any conversion (no column copy)."""
+        series = frames[name]
+        if dtype is not None and not isinstance(series.dtype, np.dtype):  # extension dtypes: convert as before
+            return column(name, dtype)[first]
+        return series.to_numpy()[rows].astype(dtype, copy=False) if dtype is not None else series.to_numpy()[rows]
+
     n = len(frames)
-    keys = np.column_stack([
-        np.rint(column("M", np.float64)).astype(np.int64),
-        *((column(name, np.float64) >= 0.5).astype(np.int64) for name in SWITCH_COLUMNS),
-        column("A_bin", np.int64),
-    ]) if n else np.zeros((0, len(GROUP_KEY_COLUMNS)), np.int64)
     episode = column("episode_index", np.int64)
+    # A group starts where the episode or any discretised key changes. The keys are compared one column at a
+    # time, in the column's own numeric dtype (float32 >= 0.5 is float64 >= 0.5; rint is exact in both), so
+    # no float64 or int64 copy of the frames' key block is ever made.
     new = np.ones(n, dtype=bool)
     if n > 1:
-        new[1:] = (episode[1:] != episode[:-1]) | (keys[1:] != keys[:-1]).any(axis=1)
-    group_id = np.cumsum(new) - 1
+        new[1:] = episode[1:] != episode[:-1]
+        for name in GROUP_KEY_COLUMNS:
+            values = _numeric(frames, name, order)
+            if name == "M":
+                values = np.rint(values).astype(np.int64, copy=False)
+            elif name != "A_bin":
+                values = values >= 0.5
+            elif values.dtype.kind not in "biu":
+                values = values.astype(np.int64)  # a float bin column: compared as its int64 values, as before
+            new[1:] |= values[1:] != values[:-1]
+            del values
     first = np.flatnonzero(new)
+    rows = first if order is None else order[first]  # the first frames' positions in ``frames``
     n_groups = len(first)
     out = pd.DataFrame({"episode_index": episode[first]})
     starts_episode = np.ones(n_groups, dtype=bool)
     starts_episode[1:] = out["episode_index"].to_numpy()[1:] != out["episode_index"].to_numpy()[:-1]
     episode_start = np.maximum.accumulate(np.where(starts_episode, np.arange(n_groups), 0)) if n_groups else first
     out["group_index"] = np.arange(n_groups) - episode_start
-    out["frame_start"] = column("frame_index", np.int64)[first]
-    out["n_frames"] = np.bincount(group_id, minlength=n_groups).astype(np.int64)
-    for j, name in enumerate(GROUP_KEY_COLUMNS):
-        out[name] = keys[first, j]
-    out["A_deg"] = column("A_deg")[first]
+    out["frame_start"] = at_first("frame_index", np.int64)
+    out["n_frames"] = np.diff(np.append(first, n)).astype(np.int64)
+    out["M"] = np.rint(at_first("M", np.float64)).astype(np.int64)
+    for name in SWITCH_COLUMNS:
+        out[name] = (at_first(name, np.float64) >= 0.5).astype(np.int64)
+    out["A_bin"] = at_first("A_bin", np.int64)
+    out["A_deg"] = at_first("A_deg")
     if LOAD_NAME in frames.columns:
-        out[LOAD_NAME] = column(LOAD_NAME)[first]
-    outcome = column("outcome", np.int64)[first]
+        out[LOAD_NAME] = at_first(LOAD_NAME)
+    outcome = at_first("outcome", np.int64)
     out["outcome"] = outcome
     holds = pd.Series(outcome == OUTCOME_HOLD)
     # The first hold of each episode: a hold whose episode has had no hold before it.
@@ -90,8 +111,17 @@ def groups_view(frames: pd.DataFrame) -> pd.DataFrame:
     out["stop"] = (holds & (earlier == 0)).to_numpy().astype(np.int64)
     for name in _CARRIED:
         if name in frames.columns:
-            out[name] = column(name)[first]
+            out[name] = frames[name].iloc[rows].to_numpy()
     return out
+
+
+def _numeric(frames: pd.DataFrame, name: str, order: np.ndarray | None) -> np.ndarray:
+    """A column in episode then time order, in its own dtype when that is a numpy number (a view when in order),
+    else converted to float64 as before."""
+    values = frames[name].to_numpy()
+    if values.dtype.kind not in "biuf":
+        values = frames[name].to_numpy(np.float64)
+    return values if order is None else values[order]
 
 
 def _time_order(episode: np.ndarray, frame: np.ndarray) -> np.ndarray | None:

@@ -10,6 +10,7 @@ off-contract raises :class:`DatasetFormatError` naming the file and the column.
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -39,11 +40,15 @@ from graspprim.dataset.splits import split_by_episode, split_by_object
 from graspprim.dataset.validation import first_out_of_range
 
 # groups_view and the splits live in their own modules and are re-exported here, beside the loaders.
-__all__ = ["DatasetView", "groups_view", "load_episodes", "load_frames", "read_dataset", "read_info", "read_plan",
-           "split_by_episode", "split_by_object"]
+__all__ = ["DatasetView", "frame_columns", "groups_view", "load_episodes", "load_frames", "read_dataset", "read_info",
+           "read_plan", "split_by_episode", "split_by_object"]
 
 _INFO_KEYS = ("codebase_version", "fps", "total_episodes", "total_frames", "total_tasks", "data_path", "features")
 _BOOKKEEPING = ("timestamp", "frame_index", "episode_index", "index", "task_index")
+# Read from every data file whatever columns are asked for: the value checks and the frame order need them.
+_ALWAYS_READ = frozenset({"index", "episode_index", "task_index", "observation.state", "label.stop", "label.outcome",
+                          ANGLE_BIN_FEATURE})
+_STRINGS = ("object", "category", "primitive", "task")
 
 
 def read_plan(root: Path) -> tuple[dict[str, Any], FeaturePlan]:
@@ -154,38 +159,73 @@ class DatasetView:
         return LOAD_NAME in self.frames.columns
 
 
-def _frame_arrays(root: Path, plan: FeaturePlan, episodes: pd.DataFrame, total: int) -> dict[str, np.ndarray]:
-    """Every used feature over frames ``0..total-1`` in index order, converted to graspprim's dtypes."""
+def _frame_arrays(root: Path, plan: FeaturePlan, episodes: pd.DataFrame, total: int,
+                  keep: frozenset[str] | None = None) -> tuple[dict[str, np.ndarray], tuple[int, int]]:
+    """Used features over frames ``0..total-1`` in index order, converted to graspprim's dtypes.
+
+    Every file's schema is checked for every feature of the plan, and the columns the value checks need
+    (state, labels, angle bin, bookkeeping) are always read; only the features in ``keep`` (all when ``None``)
+    are read beyond those and kept. Each kept feature is written straight into one array of ``total`` rows
+    (no per-file parts, no concatenation, no reordering copy). Also returns the smallest and largest
+    ``task_index`` seen, for the caller's check against ``meta/tasks.parquet``.
+    """
     expected = {name: _accepted_types(spec) for name, spec in plan.read.items()}
-    parts: dict[str, list[np.ndarray]] = {name: [] for name in plan.read}
+    keep = frozenset(plan.read) if keep is None else frozenset(keep) & frozenset(plan.read)
+    needed = [name for name in plan.read if name in keep or name in _ALWAYS_READ]
+    store = {name: np.empty((total, plan.read[name]["shape"][0]), _stored_dtype(name)) for name in plan.read
+             if name in keep}
+    seen = np.zeros(total, dtype=bool)
+    count, misplaced = 0, False
+    task_lo, task_hi = 0, -1
     for chunk, file in sorted(set(zip(episodes["data_chunk_index"], episodes["data_file_index"], strict=True))):
         path = data_file(root, int(chunk), int(file))
-        table = _read_parquet(path, expected, list(plan.read))
+        table = _read_parquet(path, expected, needed)
         if table.num_rows and pc.max(table.column("index")).as_py() >= total:  # rows past info.json's commit
             table = table.filter(pc.less(table.column("index"), total))
         arrays = {}
-        for name, spec in plan.read.items():
+        for name in needed:
+            spec = plan.read[name]
             try:
                 arrays[name] = array_from_column(table.column(name), spec)
             except ValueError as exc:
                 raise DatasetFormatError(f"rows are not {spec['shape'][0]} values wide ({exc})", path=path,
                                          column=name) from exc
+        del table
         _check_values(path, plan, arrays)
-        for name, values in arrays.items():
-            parts[name].append(values)
-    data = {}
-    for name, spec in plan.read.items():  # one feature at a time: its parts are freed as it is joined
-        pieces = parts.pop(name)
-        data[name] = np.concatenate(pieces) if pieces else np.zeros((0, spec["shape"][0]), np.dtype(spec["dtype"]))
-        del pieces
-    index = data["index"][:, 0].astype(np.int64)
-    if len(index) == total and np.array_equal(index, np.arange(total)):
-        return data  # the files hold the frames in index order (as the writer writes them): no copy
-    order = np.argsort(index, kind="stable")
-    if len(index) != total or not np.array_equal(index[order], np.arange(total)):
-        raise DatasetFormatError(f"{len(index)} frames with index < {total}, expected exactly 0..{total - 1}",
+        index = arrays["index"][:, 0].astype(np.int64)
+        n = len(index)
+        count += n
+        if not n:
+            continue
+        task_lo = min(task_lo, int(arrays["task_index"].min()))
+        task_hi = max(task_hi, int(arrays["task_index"].max()))
+        first = int(index[0])
+        if first >= 0 and first + n <= total and np.array_equal(index, np.arange(first, first + n)):
+            where: slice | np.ndarray = slice(first, first + n)  # the writer's layout: one run of indices
+            if seen[where].any():
+                misplaced = True
+        elif index.min() < 0:
+            misplaced = True
+            continue
+        else:
+            where = index
+            if seen[where].any() or len(np.unique(index)) != n:
+                misplaced = True
+        seen[where] = True
+        for name in store:
+            store[name][where] = arrays[name]
+        del arrays
+    if misplaced or count != total or not seen.all():
+        raise DatasetFormatError(f"{count} frames with index < {total}, expected exactly 0..{total - 1}",
                                  path=root / "data", column="index")
-    return {name: values[order] for name, values in data.items()}
+    return store, (task_lo, task_hi)
+
+
+def _stored_dtype(name: str) -> np.dtype:
+    """The dtype a feature is kept in (graspprim's, whatever the file stores): float32 for the state, the load,
+    the privileged features and the timestamp, int64 for the indices, the angle bin and the labels."""
+    floats = name in ("observation.state", MOTOR_LOAD_FEATURE, "timestamp") or name.startswith("privileged.")
+    return np.dtype(np.float32 if floats else np.int64)
 
 
 def _check_values(path: Path, plan: FeaturePlan, arrays: dict[str, np.ndarray]) -> None:
@@ -203,28 +243,40 @@ def _check_values(path: Path, plan: FeaturePlan, arrays: dict[str, np.ndarray]) 
                                  column=what.split("[")[0])
 
 
-def _columns(plan: FeaturePlan, arrays: dict[str, np.ndarray], notes: list[str]) -> dict[str, np.ndarray]:
-    """The flat frame columns in the documented order (see :func:`load_frames`)."""
+def _columns(plan: FeaturePlan, arrays: dict[str, np.ndarray], notes: list[str],
+             wanted: frozenset[str] | None = None) -> dict[str, np.ndarray]:
+    """The flat frame columns in the documented order (see :func:`load_frames`), those in ``wanted`` only (all
+    when ``None``); 1-D views of ``arrays`` wherever the dtype already is graspprim's (no copy)."""
+    def want(name: str) -> bool:
+        return wanted is None or name in wanted
+
     data: dict[str, np.ndarray] = {}
     for name in ("episode_index", "frame_index"):
-        data[name] = arrays[name][:, 0].astype(np.int64)
-    data["timestamp"] = arrays["timestamp"][:, 0].astype(np.float32)
+        if want(name):
+            data[name] = arrays[name][:, 0].astype(np.int64, copy=False)
+    if want("timestamp"):
+        data["timestamp"] = arrays["timestamp"][:, 0].astype(np.float32, copy=False)
     state = arrays["observation.state"].astype(np.float32, copy=False)
     for j, name in zip(plan.state_index, STATE_NAMES, strict=True):
-        data[name] = state[:, j]
-    stored_bin = arrays.get(ANGLE_BIN_FEATURE)
-    data["A_bin"] = stored_bin[:, 0].astype(np.int64) if stored_bin is not None else angle_bins(data["A_deg"])
-    data["stop"] = arrays["label.stop"][:, 0].astype(np.int64)
-    data["outcome"] = arrays["label.outcome"][:, 0].astype(np.int64)
-    if plan.load_source is not None:
+        if want(name):
+            data[name] = state[:, j]
+    if want("A_bin"):
+        stored_bin = arrays.get(ANGLE_BIN_FEATURE)
+        data["A_bin"] = (stored_bin[:, 0].astype(np.int64, copy=False) if stored_bin is not None
+                         else angle_bins(state[:, plan.state_index[STATE_NAMES.index("A_deg")]]))
+    for name, feature in (("stop", "label.stop"), ("outcome", "label.outcome")):
+        if want(name):
+            data[name] = arrays[feature][:, 0].astype(np.int64, copy=False)
+    if plan.load_source is not None and want(LOAD_NAME):
         raw = (arrays[MOTOR_LOAD_FEATURE][:, 0] if plan.load_source == MOTOR_LOAD_FEATURE
                else arrays["observation.state"][:, plan.load_state_index])
-        load = raw.astype(np.float32)
+        load = raw.astype(np.float32, copy=False)
         if len(load) and np.isnan(load).all():
             notes.append(f"lacks the motor load: {plan.load_source} is NaN in every frame (no load sensor)")
         else:
             data[LOAD_NAME] = load
-            missing = int(pd.Series(np.isnan(load)).groupby(data["episode_index"]).all().sum())
+            episode = arrays["episode_index"][:, 0]
+            missing = int(pd.Series(np.isnan(load)).groupby(episode).all().sum())
             if missing:
                 notes.append(f"motor load is NaN (not measured) in {missing} episode(s)")
     unmeasured = []
@@ -236,10 +288,81 @@ def _columns(plan: FeaturePlan, arrays: dict[str, np.ndarray], notes: list[str])
             unmeasured.append(name)
             continue
         for j, column in enumerate(flat_columns(name)):
-            data[column] = values[:, j]
+            if want(column):
+                data[column] = values[:, j]
     if unmeasured:
         notes.append(f"NaN in every frame (not measured), treated as absent: {', '.join(unmeasured)}")
     return data
+
+
+def _features_for(plan: FeaturePlan, columns: frozenset[str]) -> frozenset[str]:
+    """The stored features to keep so that the flat ``columns`` can be built (besides the always-read ones)."""
+    keep = {"observation.state", "episode_index"}
+    for name in ("frame_index", "timestamp"):
+        if name in columns:
+            keep.add(name)
+    if "A_bin" in columns:
+        keep.add(ANGLE_BIN_FEATURE)
+    if "stop" in columns:
+        keep.add("label.stop")
+    if "outcome" in columns:
+        keep.add("label.outcome")
+    if LOAD_NAME in columns and plan.load_source == MOTOR_LOAD_FEATURE:
+        keep.add(MOTOR_LOAD_FEATURE)
+    if "task" in columns:
+        keep.add("task_index")
+    for name in EPISODE_FEATURES:
+        if name.startswith("privileged.") and columns & set(flat_columns(name)):
+            keep.add(name)
+    return frozenset(keep)
+
+
+def _string_column(values: pd.Series, positions: np.ndarray) -> Any:
+    """``values`` taken at ``positions``, as a frame column: the arrow-backed ``str`` array itself when that is
+    the column's dtype (no Python string per frame), else the object array pandas infers the dtype from."""
+    taken = values.take(positions)
+    return taken.array if taken.dtype == "str" else taken.to_numpy()
+
+
+def _read(root: Path, columns: Sequence[str] | None) -> DatasetView:
+    """:func:`read_dataset`, building only ``columns`` of the frames (all when ``None``)."""
+    root = Path(root)
+    wanted = None if columns is None else frozenset(columns)
+    info, plan = read_plan(root)
+    episodes, notes = read_episodes(root, info, plan)
+    notes = [*plan.notes(), *notes]
+    tasks = _read_tasks(root)
+    keep = None if wanted is None else _features_for(plan, wanted)
+    arrays, (task_lo, task_hi) = _frame_arrays(root, plan, episodes, int(info["total_frames"]), keep)
+    out = pd.DataFrame(_columns(plan, arrays, notes, wanted), copy=False)
+    ep = arrays["episode_index"][:, 0]
+    state = arrays.pop("observation.state")
+    if not plan.written_by_graspprim and len(ep):
+        # The primitive of an episode another writer made is its M (constant over an execution).
+        m = state[:, plan.state_index[0]]
+        first_m = pd.Series(m).groupby(ep, sort=True).first()
+        names = first_m.round().astype(int).map(PRIMITIVE_BY_M)
+        episodes["primitive"] = names.reindex(episodes["episode_index"]).fillna("unknown").to_numpy()
+    del state
+    # read_episodes guarantees the episodes are exactly 0..n-1, in order: episode e is row e.
+    n_episodes = len(episodes)
+    if len(ep) and (ep.min() < 0 or ep.max() >= n_episodes):
+        bad = int(ep[(ep < 0) | (ep >= n_episodes)][0])
+        raise DatasetFormatError(f"frames of episode {bad}, which meta/episodes does not list", path=root / "data",
+                                 column="episode_index")
+    for key in ("object", "category", "primitive"):
+        if wanted is None or key in wanted:
+            out[key] = _string_column(episodes[key], ep)
+    if len(ep) and (task_hi >= len(tasks) or task_lo < 0):
+        raise DatasetFormatError(f"task_index {task_hi} but only {len(tasks)} tasks", path=root / TASKS_PATH,
+                                 column="task_index")
+    if wanted is None or "task" in wanted:
+        task_index = arrays["task_index"][:, 0]
+        out["task"] = (_string_column(pd.Series(np.asarray(tasks, dtype=object)), task_index) if len(task_index)
+                       else [])
+    if wanted is not None:
+        out = out[[c for c in columns if c in out.columns]]
+    return DatasetView(info=info, plan=plan, episodes=episodes, frames=out, notes=notes)
 
 
 def read_dataset(root: Path) -> DatasetView:
@@ -248,35 +371,29 @@ def read_dataset(root: Path) -> DatasetView:
     Raises:
         DatasetFormatError: naming the file and the column that breaks the contract.
     """
-    root = Path(root)
-    info, plan = read_plan(root)
-    episodes, notes = read_episodes(root, info, plan)
-    notes = [*plan.notes(), *notes]
-    tasks = _read_tasks(root)
-    arrays = _frame_arrays(root, plan, episodes, int(info["total_frames"]))
-    out = pd.DataFrame(_columns(plan, arrays, notes))
-    ep = out["episode_index"].to_numpy()
-    if not plan.written_by_graspprim and len(out):
-        # The primitive of an episode another writer made is its M (constant over an execution).
-        first_m = out.groupby("episode_index", sort=True)["M"].first()
-        names = first_m.round().astype(int).map(PRIMITIVE_BY_M)
-        episodes["primitive"] = names.reindex(episodes["episode_index"]).fillna("unknown").to_numpy()
-    by_ep = episodes.set_index("episode_index")
-    if len(ep) and not np.isin(ep, by_ep.index.to_numpy()).all():
-        raise DatasetFormatError(f"frames of episode {int(ep[~np.isin(ep, by_ep.index)][0])}, which meta/episodes "
-                                 "does not list", path=root / "data", column="episode_index")
-    for key in ("object", "category", "primitive"):
-        out[key] = by_ep[key].reindex(ep).to_numpy()
-    task_index = arrays["task_index"][:, 0].astype(np.int64)
-    if len(task_index) and (task_index.max() >= len(tasks) or task_index.min() < 0):
-        raise DatasetFormatError(f"task_index {task_index.max()} but only {len(tasks)} tasks", path=root / TASKS_PATH,
-                                 column="task_index")
-    out["task"] = np.asarray(tasks, dtype=object)[task_index] if len(task_index) else []
-    return DatasetView(info=info, plan=plan, episodes=episodes, frames=out, notes=notes)
+    return _read(root, None)
 
 
-def load_frames(root: Path) -> pd.DataFrame:
+def frame_columns() -> list[str]:
+    """Every column name :func:`load_frames` can return, in its order (a dataset lacking ``L_Nm`` or some
+    ``priv_*`` feature returns fewer); the names ``load_frames(root, columns=...)`` accepts."""
+    privileged = [c for n in EPISODE_FEATURES if n.startswith("privileged.") for c in flat_columns(n)]
+    return ["episode_index", "frame_index", "timestamp", *STATE_NAMES, "A_bin", "stop", "outcome", LOAD_NAME,
+            *privileged, *_STRINGS]
+
+
+def load_frames(root: Path, columns: Sequence[str] | None = None) -> pd.DataFrame:
     """One row per frame, sorted by global index.
+
+    Args:
+        root: Dataset folder.
+        columns: Build only these columns (names from :func:`frame_columns`), in this order; a name the dataset
+            does not have (``L_Nm``, a ``priv_*`` it lacks or records as NaN throughout) is left out, as in the
+            full read. The result equals ``load_frames(root)[[c for c in columns if c in that]]``, but only
+            the stored features those columns need are read, beside the ones every read checks
+            (``observation.state``, labels, angle bin, ``index``, ``episode_index``, ``task_index``); the
+            schema of every file is still checked for every feature, the values of unread ones are not.
+            ``None`` (the default) builds every column.
 
     Returns:
         Columns ``episode_index, frame_index, timestamp, M, T0..T7, P0..P7, A_deg, A_bin, stop, outcome``, then
@@ -286,7 +403,16 @@ def load_frames(root: Path) -> pd.DataFrame:
         ``M..A_deg``, ``L_Nm``, ``timestamp`` float32; indices, ``A_bin`` and labels int64.
 
     Raises:
+        ValueError: ``columns`` names a column :func:`frame_columns` does not list (the message lists them).
         DatasetFormatError: missing ``meta/info.json``, missing column, wrong dtype, truncated Parquet, a value
             out of range..., naming the file and the column.
     """
-    return read_dataset(root).frames
+    if columns is not None:
+        if isinstance(columns, str):
+            raise ValueError(f"columns must be a list of column names, got the string {columns!r}")
+        allowed = frame_columns()
+        unknown = [c for c in columns if c not in allowed]
+        if unknown:
+            raise ValueError(f"load_frames has no column(s) {unknown}; allowed: {allowed}")
+        columns = list(dict.fromkeys(columns))
+    return _read(root, columns).frames

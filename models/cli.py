@@ -38,12 +38,11 @@ TARGETS = ("stop", "hold")
 
 def _stop_data(datasets: list[Path], model: str, inputs: str, history: int) -> tuple[Any, Any, Any, Any]:
     """Groups of every dataset (``dataset`` column kept), sorted, and the model's design matrix on them."""
-    from graspprim.models.features import design_matrix
+    from graspprim.models.features import design_matrix, sort_groups
     from graspprim.models.inputs import binned_load_for
     from graspprim.models.sources import load_groups
 
-    groups = load_groups(datasets, inputs)
-    groups = groups.sort_values(["episode_index", "group_index"], kind="stable").reset_index(drop=True)
+    groups = sort_groups(load_groups(datasets, inputs))
     X, y, episodes = design_matrix(groups, history, inputs, binned_load_for(model))
     return groups, X, y, episodes
 

@@ -23,7 +23,7 @@ from graspprim.models.errors import DatasetColumnsError
 from graspprim.models.inputs import DEFAULT_INPUTS, LOAD_COLUMN, check_inputs, has_load, load_bins, require_inputs
 
 __all__ = ["GROUP_FEATURES", "CurrentGroup", "current_features", "design_matrix", "feature_names", "group_features",
-           "history_of", "n_current_features"]
+           "history_of", "n_current_features", "sort_groups"]
 
 TACTILE = [f"T{i}" for i in range(8)]
 SUCTION = [f"P{i}" for i in range(8)]
@@ -104,15 +104,38 @@ def current_features(groups: pd.DataFrame, inputs: str = DEFAULT_INPUTS, binned_
     Returns:
         float32 array of shape (n, 20) (``paper``) or (n, 21) in the order of :func:`group_features`.
     """
+    n = len(groups)
+    out = np.empty((n, n_current_features(inputs)), np.float32)
     m = groups["M"].to_numpy(np.int64)
-    one_hot = (m[:, None] == np.arange(1, 4)[None, :]).astype(np.float32)
-    bits = (groups[TACTILE + SUCTION].to_numpy(np.float64) >= 0.5).astype(np.float32)
-    a_bin = groups["A_bin"].to_numpy(np.float32)[:, None]
-    blocks = [one_hot, bits, a_bin]
+    out[:, :3] = m[:, None] == np.arange(1, 4)[None, :]
+    for j, name in enumerate(TACTILE + SUCTION):  # one switch column at a time (no float64 copy of all 16)
+        values = groups[name].to_numpy()
+        if values.dtype.kind not in "biuf":
+            values = groups[name].to_numpy(np.float64)
+        out[:, 3 + j] = values >= 0.5  # >= 0.5 in a column's own numeric dtype is >= 0.5 in float64
+    out[:, 19] = groups["A_bin"].to_numpy(np.float32)
     if has_load(inputs):
         load = groups[LOAD_COLUMN].to_numpy(np.float64)
-        blocks.append((load_bins(load) if binned_load else load).astype(np.float32)[:, None])
-    return np.concatenate(blocks, axis=1)
+        out[:, 20] = (load_bins(load) if binned_load else load).astype(np.float32)
+    return out
+
+
+def sort_groups(groups: pd.DataFrame) -> pd.DataFrame:
+    """``groups`` sorted by ``episode_index`` then ``group_index`` (stable), with a fresh 0..n-1 index.
+
+    The rows are only reordered (copied) when they are not in that order already, as ``groups_view`` and
+    :func:`graspprim.models.sources.load_groups` return them.
+    """
+    episode = groups["episode_index"].to_numpy()
+    group = groups["group_index"].to_numpy()
+    if len(groups) > 1:
+        step = np.diff(episode)
+        in_order = bool(((step > 0) | ((step == 0) & (np.diff(group) >= 0))).all())
+    else:
+        in_order = True
+    if in_order:
+        return groups.reset_index(drop=True)  # a stable sort of sorted rows keeps them as they are
+    return groups.sort_values(["episode_index", "group_index"], kind="stable").reset_index(drop=True)
 
 
 def design_matrix(groups: pd.DataFrame, history: int = 8, inputs: str = DEFAULT_INPUTS,
@@ -143,19 +166,21 @@ def design_matrix(groups: pd.DataFrame, history: int = 8, inputs: str = DEFAULT_
     check_inputs(inputs)
     _check_groups(groups)
     require_inputs(groups, inputs)
-    df = groups.sort_values(["episode_index", "group_index"], kind="stable").reset_index(drop=True)
-    cur = current_features(df, inputs, binned_load)
-    n, f = cur.shape
+    df = sort_groups(groups)
+    n, f = len(df), n_current_features(inputs)
+    # X is allocated once and filled block by block (no per-lag blocks joined by a copy of the whole matrix).
+    X = np.zeros((n, f + (f + 1) * history), np.float32)
+    X[:, :f] = current_features(df, inputs, binned_load)
+    cur = X[:, :f]
     episode = df["episode_index"].to_numpy(np.int64)
-    blocks = [cur]
     for j in range(1, history + 1):
-        lagged = np.zeros((n, f + 1), np.float32)
+        start = f + (f + 1) * (j - 1)
         if n > j:
             same = episode[j:] == episode[:-j]
-            lagged[j:, :f] = np.where(same[:, None], cur[:-j], 0.0)
-            lagged[j:, f] = same
-        blocks.append(lagged)
-    X = np.concatenate(blocks, axis=1)
+            lagged = X[j:, start:start + f]
+            lagged[...] = cur[:-j]
+            lagged[~same] = 0.0  # a slot the episode has not reached: features zero, flag 0
+            X[j:, start + f] = same
     return X, df["stop"].to_numpy(np.int64), episode
 
 

@@ -68,7 +68,7 @@ def stack_groups(tables: Sequence[pd.DataFrame], names: Sequence[str], inputs: s
             "--inputs paper")
     parts, offset = [], 0
     for name, table in zip(names, tables, strict=True):
-        part = table.copy()
+        part = table.copy(deep=False)  # new columns only: the caller's table is never changed
         if lacking and LOAD_COLUMN in part.columns:
             part = part.drop(columns=[LOAD_COLUMN])
         part["dataset_episode_index"] = part["episode_index"].astype("int64")
@@ -98,11 +98,12 @@ def load_groups(paths: Sequence[Path], inputs: str | None = None) -> pd.DataFram
         DatasetColumnsError: ``paper+load`` requested on a dataset without the load column.
         DatasetFormatError: a folder breaks the dataset schema.
     """
-    from graspprim.dataset.groups import groups_view
+    from graspprim.dataset.groups import FRAME_INPUTS, groups_view
     from graspprim.dataset.reader import load_frames
 
     paths = [Path(p) for p in paths]
     if not paths:
         raise ModelsError("no dataset given")
-    tables = [groups_view(load_frames(p)) for p in paths]
+    # Only the frame columns groups_view reads are built (not the privileged ground truth): the same groups.
+    tables = [groups_view(load_frames(p, columns=FRAME_INPUTS)) for p in paths]
     return stack_groups(tables, dataset_names(paths), inputs)
