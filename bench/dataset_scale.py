@@ -9,14 +9,22 @@ info``, ``load_frames`` + ``groups_view`` and ``graspprim train --model dt`` on 
 * ``s_per_1000_first`` / ``s_per_1000_last``: writer seconds (stage + consolidate) per 1000 episodes over the
   first and the last 10 % of the run — the marginal cost, which stays flat when the total grows linearly;
 * ``writer_peak_rss_mb``: the writer subprocess's peak resident memory (``ru_maxrss``, MB);
-* ``info_s`` / ``info_rss_mb``, ``groups_view_s`` / ``groups_rss_mb`` (and ``groups``, the paper-style group
-  count), ``train_dt_s`` / ``train_dt_rss_mb``: reading the dataset back (``--no-read`` skips them).
+* ``info_s`` / ``info_rss_mb``, ``groups_view_s`` / ``groups_rss_mb`` (``load_frames(root,
+  columns=FRAME_INPUTS)`` + ``groups_view``, the column-pruned read ``train`` makes; ``groups`` is the
+  paper-style group count), ``full_read_s`` / ``full_read_rss_mb`` (``load_frames`` of every column, the
+  privileged ground truth included), ``train_dt_s`` / ``train_dt_rss_mb``: reading the dataset back
+  (``--no-read`` skips them).
 
 ``--writer FILE`` measures another ``DatasetWriter`` (e.g. the previous revision's) for a side-by-side baseline.
+``--keep DIR`` writes each dataset to ``DIR/ds_<N>`` and keeps it, with the writer's row in ``DIR/ds_<N>.json``;
+``--keep DIR --reuse`` then skips the writer and only re-measures the read-back on those kept datasets (the
+writer columns are that earlier run's), e.g. to measure a reader change at N = 50k without 20 minutes of writing.
 Synthetic episode generation is timed apart (``make_s``) and excluded from the writer's numbers. The table is
 printed, written as JSON and plotted (``dataset_scale.png``: s per 1000 episodes and peak RSS against N).
 
     python bench/dataset_scale.py [--sizes 1000 10000 50000] [--frames 150] [--every 25] [--label after]
+    python bench/dataset_scale.py --sizes 1000 10000 50000 --keep /tmp/ds --no-read --label writer
+    python bench/dataset_scale.py --sizes 1000 10000 50000 --keep /tmp/ds --reuse --label after
 """
 
 from __future__ import annotations
@@ -92,9 +100,15 @@ print(json.dumps({"episodes": n, "frames_per_episode": frames, "consolidate_ever
 
 _GROUPS = r"""
 import json, sys
-from graspprim.dataset.groups import groups_view
+from graspprim.dataset.groups import FRAME_INPUTS, groups_view
 from graspprim.dataset.reader import load_frames
-print(json.dumps({"groups": len(groups_view(load_frames(sys.argv[1])))}))
+print(json.dumps({"groups": len(groups_view(load_frames(sys.argv[1], columns=FRAME_INPUTS)))}))
+"""
+
+_FULL = r"""
+import json, sys
+from graspprim.dataset.reader import load_frames
+print(json.dumps({"columns": load_frames(sys.argv[1]).shape[1]}))
 """
 
 
@@ -123,27 +137,41 @@ def _read_back(root: Path, tmp: Path) -> dict:
     cli = [sys.executable, "-m", "graspprim.cli"]
     _, info_s, info_rss = _measured([*cli, "dataset", "info", str(root), "--json"])
     out, groups_s, groups_rss = _measured([sys.executable, "-c", _GROUPS, str(root)])
+    _, full_s, full_rss = _measured([sys.executable, "-c", _FULL, str(root)])
     _, train_s, train_rss = _measured([*cli, "train", str(root), "--model", "dt", "--out", str(tmp / "dt"),
                                        "--cv-folds", "0"])
     return {"info_s": info_s, "info_rss_mb": info_rss, "groups_view_s": groups_s, "groups_rss_mb": groups_rss,
-            "groups": json.loads(out.strip().splitlines()[-1])["groups"], "train_dt_s": train_s,
+            "groups": json.loads(out.strip().splitlines()[-1])["groups"], "full_read_s": full_s,
+            "full_read_rss_mb": full_rss, "train_dt_s": train_s,
             "train_dt_rss_mb": train_rss}
 
 
 def run_size(n: int, frames: int, every: int, read: bool = True, writer: str = "", min_growth: float = 0.25,
-             keep: Path | None = None) -> dict:
+             keep: Path | None = None, reuse: bool = False) -> dict:
     """Stage and consolidate ``n`` episodes in a fresh subprocess, then (``read``) read the result back in others;
     the writer's JSON line, its wall time and the read-back numbers (``None`` when not ``read``). The dataset is
-    written to ``keep/ds_<n>`` and kept there when ``keep`` is given."""
+    written to ``keep/ds_<n>`` and kept there when ``keep`` is given, the writer's row beside it in
+    ``keep/ds_<n>.json``; with ``reuse`` that kept dataset is read back and the writer's row is that file's."""
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(keep) / f"ds_{n}" if keep else Path(tmp) / "ds"
-        if root.exists():
-            raise FileExistsError(f"{root} exists; the writer needs a fresh folder")
-        argv = [str(root), str(n), str(frames), str(every), writer, str(min_growth)]
-        out, wall, _ = _measured([sys.executable, "-c", _CHILD, *argv])
-        row = {**json.loads(out.strip().splitlines()[-1]), "wall_s": wall}
-        none = dict.fromkeys(("info_s", "info_rss_mb", "groups_view_s", "groups_rss_mb", "groups", "train_dt_s",
-                              "train_dt_rss_mb"))
+        row_file = root.with_name(root.name + ".json")
+        if reuse:
+            if not keep or not (root / "meta" / "info.json").is_file() or not row_file.is_file():
+                raise FileNotFoundError(f"--reuse needs {root} and {row_file} from an earlier --keep run")
+            row = json.loads(row_file.read_text())
+            if (row["episodes"], row["frames_per_episode"], row["consolidate_every"]) != (n, frames, every):
+                raise ValueError(f"{row_file} was written with other --sizes/--frames/--every: {row}")
+            row["reused"] = str(root)
+        else:
+            if root.exists():
+                raise FileExistsError(f"{root} exists; the writer needs a fresh folder (or pass --reuse)")
+            argv = [str(root), str(n), str(frames), str(every), writer, str(min_growth)]
+            out, wall, _ = _measured([sys.executable, "-c", _CHILD, *argv])
+            row = {**json.loads(out.strip().splitlines()[-1]), "wall_s": wall}
+            if keep:
+                row_file.write_text(json.dumps(row, indent=2) + "\n")
+        none = dict.fromkeys(("info_s", "info_rss_mb", "groups_view_s", "groups_rss_mb", "groups", "full_read_s",
+                              "full_read_rss_mb", "train_dt_s", "train_dt_rss_mb"))
         return {**row, **(_read_back(root, Path(tmp)) if read else none)}
 
 
@@ -152,7 +180,8 @@ _COLUMNS = [  # title, key, width, decimals of the printed table
     ("s/1000 first", "s_per_1000_first", 12, 1), ("s/1000 last", "s_per_1000_last", 11, 1),
     ("writer MB", "writer_peak_rss_mb", 9, 0), ("files", "files", 5, 0), ("info s", "info_s", 7, 1),
     ("info MB", "info_rss_mb", 7, 0), ("groups", "groups", 8, 0), ("groups s", "groups_view_s", 8, 1),
-    ("groups MB", "groups_rss_mb", 9, 0), ("dt s", "train_dt_s", 6, 1), ("dt MB", "train_dt_rss_mb", 6, 0),
+    ("groups MB", "groups_rss_mb", 9, 0), ("full s", "full_read_s", 6, 1), ("full MB", "full_read_rss_mb", 7, 0),
+    ("dt s", "train_dt_s", 6, 1), ("dt MB", "train_dt_rss_mb", 6, 0),
 ]
 
 
@@ -166,10 +195,11 @@ def _plot(rows: list[dict], path: Path) -> None:
     n = [r["episodes"] for r in rows]
     fig, (ax_t, ax_m) = plt.subplots(1, 2, figsize=(10, 4))
     steps = [("writer", "writer_s", "writer_peak_rss_mb"), ("dataset info", "info_s", "info_rss_mb"),
-             ("load_frames + groups_view", "groups_view_s", "groups_rss_mb"),
+             ("load_frames(columns=FRAME_INPUTS) + groups_view", "groups_view_s", "groups_rss_mb"),
+             ("load_frames (every column)", "full_read_s", "full_read_rss_mb"),
              ("train --model dt", "train_dt_s", "train_dt_rss_mb")]
     for label, t_key, m_key in steps:
-        if all(r[t_key] is not None for r in rows):
+        if all(r.get(t_key) is not None for r in rows):
             ax_t.plot(n, [r[t_key] / r["episodes"] * 1000 for r in rows], "o-", label=label)
             ax_m.plot(n, [r[m_key] for r in rows], "o-", label=label)
     for ax, ylabel in ((ax_t, "seconds per 1000 episodes"), (ax_m, "peak RSS (MB)")):
@@ -197,13 +227,18 @@ def main() -> None:
                         "e.g. from `git show a64df43:dataset/writer.py > /tmp/writer_head.py`.")
     parser.add_argument("--label", default="after", help="Name of this run in the JSON (e.g. before/after).")
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results")
-    parser.add_argument("--keep", type=Path, default=None, help="Write each dataset to KEEP/ds_<N> and keep it.")
+    parser.add_argument("--keep", type=Path, default=None, help="Write each dataset to KEEP/ds_<N> and keep it "
+                        "(the writer's row in KEEP/ds_<N>.json).")
+    parser.add_argument("--reuse", action="store_true", help="With --keep: read back the kept KEEP/ds_<N> of an "
+                        "earlier --keep run instead of writing it again (writer columns from KEEP/ds_<N>.json).")
     args = parser.parse_args()
+    if args.reuse and not args.keep:
+        parser.error("--reuse needs --keep DIR")
     rows = []
     print(" ".join(f"{title:>{width}}" for title, _, width, _ in _COLUMNS), flush=True)
     for n in args.sizes:
         row = run_size(n, args.frames, args.every, read=not args.no_read, writer=args.writer,
-                       min_growth=args.min_growth, keep=args.keep)
+                       min_growth=args.min_growth, keep=args.keep, reuse=args.reuse)
         rows.append(row)
         print(" ".join(_fmt(row[key], f">{width}.{digits}f") for _, key, width, digits in _COLUMNS), flush=True)
     base, top = rows[0], rows[-1]
