@@ -317,15 +317,20 @@ def _features_for(plan: FeaturePlan, columns: frozenset[str]) -> frozenset[str]:
     return frozenset(keep)
 
 
-def _string_column(values: pd.Series, positions: np.ndarray) -> Any:
+def _string_column(values: pd.Series, positions: np.ndarray, categorical: bool = False) -> Any:
     """``values`` taken at ``positions``, as a frame column: the arrow-backed ``str`` array itself when that is
-    the column's dtype (no Python string per frame), else the object array pandas infers the dtype from."""
+    the column's dtype (no Python string per frame), else the object array pandas infers the dtype from; with
+    ``categorical``, a :class:`pandas.Categorical` of the distinct values (one small integer code per frame)."""
+    if categorical:
+        distinct = pd.Categorical(values)
+        return pd.Categorical.from_codes(distinct.codes[positions], dtype=distinct.dtype)
     taken = values.take(positions)
     return taken.array if taken.dtype == "str" else taken.to_numpy()
 
 
-def _read(root: Path, columns: Sequence[str] | None) -> DatasetView:
-    """:func:`read_dataset`, building only ``columns`` of the frames (all when ``None``)."""
+def _read(root: Path, columns: Sequence[str] | None, categorical: bool = False) -> DatasetView:
+    """:func:`read_dataset`, building only ``columns`` of the frames (all when ``None``), the string columns as
+    :class:`pandas.Categorical` when ``categorical``."""
     root = Path(root)
     wanted = None if columns is None else frozenset(columns)
     info, plan = read_plan(root)
@@ -352,14 +357,14 @@ def _read(root: Path, columns: Sequence[str] | None) -> DatasetView:
                                  column="episode_index")
     for key in ("object", "category", "primitive"):
         if wanted is None or key in wanted:
-            out[key] = _string_column(episodes[key], ep)
+            out[key] = _string_column(episodes[key], ep, categorical)
     if len(ep) and (task_hi >= len(tasks) or task_lo < 0):
         raise DatasetFormatError(f"task_index {task_hi} but only {len(tasks)} tasks", path=root / TASKS_PATH,
                                  column="task_index")
     if wanted is None or "task" in wanted:
         task_index = arrays["task_index"][:, 0]
-        out["task"] = (_string_column(pd.Series(np.asarray(tasks, dtype=object)), task_index) if len(task_index)
-                       else [])
+        out["task"] = (_string_column(pd.Series(np.asarray(tasks, dtype=object)), task_index, categorical)
+                       if len(task_index) else [])
     if wanted is not None:
         out = out[[c for c in columns if c in out.columns]]
     return DatasetView(info=info, plan=plan, episodes=episodes, frames=out, notes=notes)
@@ -382,7 +387,7 @@ def frame_columns() -> list[str]:
             *privileged, *_STRINGS]
 
 
-def load_frames(root: Path, columns: Sequence[str] | None = None) -> pd.DataFrame:
+def load_frames(root: Path, columns: Sequence[str] | None = None, categorical: bool = False) -> pd.DataFrame:
     """One row per frame, sorted by global index.
 
     Args:
@@ -394,6 +399,9 @@ def load_frames(root: Path, columns: Sequence[str] | None = None) -> pd.DataFram
             (``observation.state``, labels, angle bin, ``index``, ``episode_index``, ``task_index``); the
             schema of every file is still checked for every feature, the values of unread ones are not.
             ``None`` (the default) builds every column.
+        categorical: Give ``object, category, primitive, task`` as :class:`pandas.Categorical` (the same values,
+            one small integer code per frame instead of a string) rather than ``str``; what
+            :func:`~graspprim.dataset.groups.groups_view` makes of them is the same.
 
     Returns:
         Columns ``episode_index, frame_index, timestamp, M, T0..T7, P0..P7, A_deg, A_bin, stop, outcome``, then
@@ -415,4 +423,4 @@ def load_frames(root: Path, columns: Sequence[str] | None = None) -> pd.DataFram
         if unknown:
             raise ValueError(f"load_frames has no column(s) {unknown}; allowed: {allowed}")
         columns = list(dict.fromkeys(columns))
-    return _read(root, columns).frames
+    return _read(root, columns, categorical).frames

@@ -104,6 +104,7 @@ def load_groups(paths: Sequence[Path], inputs: str | None = None) -> pd.DataFram
     paths = [Path(p) for p in paths]
     if not paths:
         raise ModelsError("no dataset given")
-    # Only the frame columns groups_view reads are built (not the privileged ground truth): the same groups.
-    tables = [groups_view(load_frames(p, columns=FRAME_INPUTS)) for p in paths]
+    # Only the frame columns groups_view reads are built (not the privileged ground truth), the strings as
+    # categoricals: the same groups.
+    tables = [groups_view(load_frames(p, columns=FRAME_INPUTS, categorical=True)) for p in paths]
     return stack_groups(tables, dataset_names(paths), inputs)

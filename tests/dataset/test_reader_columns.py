@@ -177,3 +177,15 @@ def test_sort_groups_reorders_only_when_needed(pristine):
     in_order = sort_groups(groups.set_axis(np.arange(len(groups)) * 2))
     pd.testing.assert_frame_equal(in_order, groups)
     assert list(in_order.index) == list(range(len(groups)))
+
+
+@pytest.mark.parametrize("columns", [None, FRAME_INPUTS, ["task", "primitive"]])
+def test_categorical_strings_hold_the_same_values(several_files, columns):
+    full = load_frames(several_files)
+    frames = load_frames(several_files, columns=columns, categorical=True)
+    strings = [c for c in ("object", "category", "primitive", "task") if c in frames.columns]
+    assert strings and all(isinstance(frames[c].dtype, pd.CategoricalDtype) for c in strings)
+    expected = full if columns is None else _expected(full, columns)
+    pd.testing.assert_frame_equal(frames.astype({c: expected[c].dtype for c in strings}), expected, check_exact=True)
+    if columns is FRAME_INPUTS:
+        pd.testing.assert_frame_equal(groups_view(frames), groups_view(full), check_exact=True)
