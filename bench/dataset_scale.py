@@ -10,7 +10,7 @@ info``, ``load_frames`` + ``groups_view`` and ``graspprim train --model dt`` on 
   first and the last 10 % of the run — the marginal cost, which stays flat when the total grows linearly;
 * ``writer_peak_rss_mb``: the writer subprocess's peak resident memory (``ru_maxrss``, MB);
 * ``info_s`` / ``info_rss_mb``, ``groups_view_s`` / ``groups_rss_mb`` (``load_frames(root,
-  columns=FRAME_INPUTS)`` + ``groups_view``, the column-pruned read ``train`` makes; ``groups`` is the
+  columns=FRAME_INPUTS, categorical=True)`` + ``groups_view``, the column-pruned read ``train`` makes; ``groups`` is the
   paper-style group count), ``full_read_s`` / ``full_read_rss_mb`` (``load_frames`` of every column, the
   privileged ground truth included), ``train_dt_s`` / ``train_dt_rss_mb``: reading the dataset back
   (``--no-read`` skips them).
@@ -102,7 +102,8 @@ _GROUPS = r"""
 import json, sys
 from graspprim.dataset.groups import FRAME_INPUTS, groups_view
 from graspprim.dataset.reader import load_frames
-print(json.dumps({"groups": len(groups_view(load_frames(sys.argv[1], columns=FRAME_INPUTS)))}))
+frames = load_frames(sys.argv[1], columns=FRAME_INPUTS, categorical=True)  # the read train's load_groups makes
+print(json.dumps({"groups": len(groups_view(frames))}))
 """
 
 _FULL = r"""
