@@ -156,6 +156,29 @@ class Candidate(BaseModel):
         "null with `primitive_learned`."))
 
 
+class PerceivedObjectModel(BaseModel):
+    """The object as the view perceives it (:class:`graspprim.features.perceived.PerceivedObject`): what a grasp
+    planner places the hand from (world frame, metres, radians)."""
+
+    center_xy_world: list[float] = Field(description="Box centre in the table plane (x, y).")
+    yaw_rad: float = Field(description="Angle of the box's x axis (its longer horizontal side) from world x.")
+    extents_m: list[float] = Field(description="Box extents along x, y and up.")
+    base_z_m: float = Field(description="Height of the box's bottom: the plane's, or the lowest seen point of an "
+                                        "object standing on edge on something the camera does not see.")
+    table_z_m: float = Field(description="Height of the supporting plane.")
+    on_stand: bool = Field(description="The object stands on edge above the plane (a flat object in a stand).")
+    outline_xy_m: list[list[float]] = Field(description="Convex section outline in the box frame, the seen points "
+                                                        "mirrored through the box centre.")
+    candidate_rank: int = Field(description="Index in `candidates` of the grasp a soft hand closing across the "
+                                            "box's shorter side executes: the best that closes so, else 0.")
+    primitive: str = Field(description="That candidate's primitive by the width/thickness rule.")
+    closing_axis: int = Field(description="That candidate's closing axis (0 the box's x, 1 its y).")
+    slice_height_m: float = Field(description="That candidate's slice height above the box centre.")
+    width_m: float = Field(description="That candidate's width along its closing axis.")
+    thickness_m: float = Field(description="That candidate's thickness along the approach.")
+    n_points: int = Field(description="Points of the segmented object.")
+
+
 class GraspResponse(BaseModel):
     model_config = ConfigDict(json_schema_extra={"examples": [
         {"n_points": 2048, "primitive": "palm", "candidates": [
@@ -174,6 +197,8 @@ class GraspResponse(BaseModel):
                                                           "choices (`query.primitive_model` or the first loaded "
                                                           "one in name order); null when none is loaded.")
     candidates: list[Candidate] = Field(description="Feasible candidates, best first (empty when none).")
+    object: PerceivedObjectModel | None = Field(None, description="The perceived object the best candidate belongs "
+                                                                  "to (null without a candidate).")
     reason: str | None = Field(None, description="Why no candidate could be computed from this cloud (too few "
                                                  "object points after segmentation, degenerate geometry), else null.")
 

@@ -172,18 +172,21 @@ def choose_primitive_model(registry: ModelRegistry, name: str | None) -> LoadedM
 
 def _no_grasp(points: np.ndarray, reason: str, model: LoadedModel | None) -> dict:
     return {"n_points": int(len(points)), "primitive": None, "primitive_learned": None,
-            "primitive_model": model.name if model else None, "candidates": [], "reason": reason}
+            "primitive_model": model.name if model else None, "candidates": [], "object": None, "reason": reason}
 
 
 def select_response(points: np.ndarray, model: LoadedModel | None = None) -> dict:
     """The ``POST /v1/grasp`` answer for a validated cloud (N, 3) in metres: ``n_points``, ``primitive``,
-    ``primitive_learned``, ``primitive_model``, ``candidates`` (best first) and, without a candidate, ``reason``.
+    ``primitive_learned``, ``primitive_model``, ``candidates`` (best first), ``object`` (the perceived object,
+    :class:`~graspprim.features.perceived.PerceivedObject`, what a planner places the hand from) and, without a
+    candidate, ``reason`` (``object`` is then ``None``).
 
     Args:
         points: the cloud, world frame, z up (m).
         model: a loaded ``primitive`` model whose choice is added to every candidate, or ``None``.
     """
     from graspprim.features.errors import FeaturesError
+    from graspprim.features.perceived import perceive_object
     from graspprim.features.selection import select_grasps
 
     # A well-formed cloud from which no grasp follows (the object cluster too small after segmentation, all
@@ -202,9 +205,10 @@ def select_response(points: np.ndarray, model: LoadedModel | None = None) -> dic
 
         candidates = annotate_candidates(model.estimator, candidates, float(result.frame.extents[2]))
     best = candidates[0] if candidates else {}
+    perceived = perceive_object(result)
     return {"n_points": int(len(points)), "primitive": best.get("primitive"),
             "primitive_learned": best.get("primitive_learned"), "primitive_model": model.name if model else None,
-            "candidates": candidates}
+            "candidates": candidates, "object": finite_or_none(perceived.to_json_dict()) if perceived else None}
 
 
 @router.post("/grasp", response_model=GraspResponse, summary="Ranked grasp candidates from a point cloud",

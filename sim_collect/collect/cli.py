@@ -55,6 +55,10 @@ def collect(
                                            "`graspprim execute --grasp view` runs); rule: the paper's width/"
                                            "thickness rule on the catalog sizes; all: every primitive in turn "
                                            "(for the primitive chooser)."),
+    grasp: str = typer.Option("view", "--grasp", help="Where each episode's pre-grasp pose comes from: view (planned "
+                              "on the perceived object of its own depth view, as `graspprim execute --grasp view` "
+                              "runs; the catalog's where the view sees no object, recorded as the episode's "
+                              "grasp_pose) or nominal (the catalog's sizes)."),
     log_every: float = typer.Option(5.0, "--log-every", min=0.1,
                                     help="When stderr is not a terminal (a log file, CI), print a plain progress "
                                          "line every this many seconds instead of the live bar."),
@@ -72,7 +76,7 @@ def collect(
     from graspprim.sim_collect.collect.loop import collect as run_collect
 
     cfg = CollectConfig(out=out, episodes=episodes, seed=seed, objects=objects, workers=workers, backend=backend,
-                        address=address, resume=resume, fps=fps, primitive_mix=primitive_mix)
+                        address=address, resume=resume, fps=fps, primitive_mix=primitive_mix, grasp=grasp)
     if sys.stderr.isatty():
         _collect_with_bar(cfg, run_collect)
     else:

@@ -24,7 +24,7 @@ from graspprim.sim_collect.hand.mjcf import HAND_GEOM_GROUP
 from graspprim.sim_collect.world.catalog import ObjectSpec
 from graspprim.sim_collect.world.depth_camera import DepthCameraConfig, capture_point_cloud
 from graspprim.sim_collect.world.env import GraspEnv, Observation, Privileged, Randomization
-from graspprim.sim_collect.world.primitives import PRIMITIVES
+from graspprim.sim_collect.world.primitives import PRIMITIVES, ObjectGeometry, plan_pose
 from graspprim.sim_collect.world.scene import FIXTURE_GEOM_GROUP
 
 #: How an episode's primitive is chosen: ``view`` (the default) the primitive its own depth view's best grasp
@@ -33,6 +33,12 @@ from graspprim.sim_collect.world.scene import FIXTURE_GEOM_GROUP
 #: rule on the catalog geometry; ``all`` each primitive in turn (labels for the primitive chooser).
 PRIMITIVE_MIXES = ("view", "rule", "all")
 DEFAULT_PRIMITIVE_MIX = "view"
+#: Where an episode's pre-grasp pose comes from: ``view`` (the default) planned on the perceived object of its own
+#: depth view -- the pose ``graspprim execute --grasp view`` executes -- or ``nominal`` planned on the catalog's
+#: geometry (``graspprim execute --grasp nominal``). A view that sees no object gets the nominal pose and says so
+#: in the episode's ``grasp_pose``.
+GRASP_POSES = ("view", "nominal")
+DEFAULT_GRASP_POSE = "view"
 
 
 @dataclass(frozen=True)
@@ -45,6 +51,7 @@ class EpisodePlan:
         primitive: grasp primitive to execute (with ``from_view``, the rule's, until the view has chosen).
         seed: the collection's seed (the draw uses ``SeedSequence([seed, index])``).
         from_view: execute the primitive of the episode's own depth view instead (mix ``view``).
+        pose_from_view: plan the pre-grasp pose on the view's perceived object (grasp pose ``view``).
     """
 
     index: int
@@ -52,6 +59,7 @@ class EpisodePlan:
     primitive: str
     seed: int
     from_view: bool = False
+    pose_from_view: bool = False
 
     @property
     def task(self) -> str:
@@ -60,18 +68,22 @@ class EpisodePlan:
 
 
 def plan_episodes(objects: list[ObjectSpec], n_episodes: int, seed: int, mix: str = DEFAULT_PRIMITIVE_MIX,
-                  hand: HandConfig | None = None) -> list[EpisodePlan]:
+                  hand: HandConfig | None = None, grasp: str = DEFAULT_GRASP_POSE) -> list[EpisodePlan]:
     """Cycle through the catalog: each object with its view's primitive (``view``, chosen when the episode
-    runs), its rule primitive (``rule``) or each primitive in turn (``all``, for primitive-choice labels)."""
+    runs), its rule primitive (``rule``) or each primitive in turn (``all``, for primitive-choice labels), at the
+    pose of ``grasp`` (:data:`GRASP_POSES`)."""
     if mix not in PRIMITIVE_MIXES:
         raise ConfigError(f"primitive_mix must be one of {list(PRIMITIVE_MIXES)}, got {mix!r}")
+    if grasp not in GRASP_POSES:
+        raise ConfigError(f"grasp must be one of {list(GRASP_POSES)}, got {grasp!r}")
     if n_episodes < 1:
         raise ConfigError(f"episodes must be >= 1, got {n_episodes}")
     if mix == "all":
         cycle = [(o.name, p) for o in objects for p in PRIMITIVES]
     else:
         cycle = [(o.name, rule_primitive(o, hand)) for o in objects]
-    return [EpisodePlan(i, *cycle[i % len(cycle)], seed, from_view=mix == "view") for i in range(n_episodes)]
+    return [EpisodePlan(i, *cycle[i % len(cycle)], seed, from_view=mix == "view", pose_from_view=grasp == "view")
+            for i in range(n_episodes)]
 
 
 @dataclass
@@ -117,35 +129,46 @@ def _frame_columns(obs: list[Observation], truth: list[Privileged], labels: Fram
 
 
 # The camera skips the hand's and the stand's geom groups: the view is of the object alone on the table, as
-# the paper's selection starts from the segmented object.
-CAMERA = DepthCameraConfig(geomgroup=tuple(0 if g in (HAND_GEOM_GROUP, FIXTURE_GEOM_GROUP) else 1 for g in range(6)))
+# the paper's selection starts from the segmented object. 320 x 240 is the Kinect's QVGA depth mode (2.3 mm per
+# pixel on the table): at 160 x 120 a marble, a peanut, an AA battery or a toy brick gave fewer than the 50
+# object points the pipeline needs, so the hand could not be placed from the view.
+CAMERA = DepthCameraConfig(width=320, height=240,
+                           geomgroup=tuple(0 if g in (HAND_GEOM_GROUP, FIXTURE_GEOM_GROUP) else 1 for g in range(6)))
+#: The view the geometric planners of papers 000-003 plan on: the same camera at the 160 x 120 they were measured
+#: and tuned with (at 320 x 240 paper 003's floating fingertips pressed 5.1 N instead of 2.6 N on a 6 cm cylinder
+#: and dropped it; re-tuning their force control on the finer view is theirs to do).
+PLANNER_CAMERA = dataclasses.replace(CAMERA, width=160, height=120)
 
 
-def view_geometry(env: GraspEnv, rng: np.random.Generator) -> tuple[dict[str, float], str | None]:
-    """Grasp-selection features and primitive of the best candidate in a simulated depth view of the object.
+def view_geometry(env: GraspEnv, rng: np.random.Generator) -> tuple[dict[str, float], dict | None]:
+    """Grasp-selection features and the perceived object of a simulated depth view of the object.
 
     Returns:
-        ``(geometry, primitive)``: the paper's descriptors (width, thickness, smoothness s, curvature c,
-        relative position h) of the top-ranked candidate and the object's height from its bounding box, in SI
-        units -- values the view cannot give (no candidate, or a non-finite descriptor) are left out, which
-        the dataset stores as missing -- and the candidate's primitive (``None`` without a candidate).
+        ``(geometry, perceived)``: the paper's descriptors (width, thickness, smoothness s, curvature c,
+        relative position h) of the candidate the hand executes (the perceived object's ``candidate_rank``) and the
+        object's height from its bounding box, in SI units -- values the view cannot give (no candidate, or a
+        non-finite descriptor) are left out, which the dataset stores as missing -- and the perceived object
+        (:meth:`graspprim.features.perceived.PerceivedObject.to_json_dict`, with that candidate's ``primitive``;
+        ``None`` without a candidate).
     """
     from graspprim.features.errors import FeaturesError
+    from graspprim.features.perceived import perceive_object
     from graspprim.features.selection import select_grasps
 
     mujoco.mj_forward(env.model, env.data)
     try:
         result = select_grasps(capture_point_cloud(env.model, env.data, CAMERA, rng))
     except FeaturesError:
-        result = None
-    best = result.best if result is not None else None
-    if best is None:
         return {}, None
-    values = {"width": best.width, "thickness": best.thickness, "smoothness": best.smoothness,
-              "curvature": best.curvature, "relative_position": best.relative_position,
+    perceived = perceive_object(result)
+    if perceived is None:
+        return {}, None
+    chosen = result.candidates[perceived.candidate_rank]
+    values = {"width": chosen.width, "thickness": chosen.thickness, "smoothness": chosen.smoothness,
+              "curvature": chosen.curvature, "relative_position": chosen.relative_position,
               "height": float(result.frame.extents[2])}
     geometry = {k: float(v) for k, v in values.items() if k in GEOMETRY_KEYS and math.isfinite(v)}
-    return geometry, best.primitive
+    return geometry, perceived.to_json_dict()
 
 
 def run_episode(plan: EpisodePlan, spec: ObjectSpec, hand: HandConfig | None = None, fps: float = 100.0,
@@ -163,13 +186,17 @@ def run_episode(plan: EpisodePlan, spec: ObjectSpec, hand: HandConfig | None = N
     rng = np.random.default_rng(np.random.SeedSequence([plan.seed, plan.index]))
     draw = Randomization.draw(rng)
     env = GraspEnv(spec, plan.primitive, hand=hand, randomization=draw, frame_rate_hz=fps)
-    geometry, view_primitive = view_geometry(env, rng)
+    geometry, perceived = view_geometry(env, rng)
+    view_primitive = perceived["primitive"] if perceived else None
     if plan.from_view and view_primitive is not None and view_primitive != plan.primitive:
         # The camera sees the object alone, so the view does not depend on the primitive the env was built for;
         # rebuild with the view's primitive, same draw (the object stands exactly where the view saw it).
         env = GraspEnv(spec, view_primitive, hand=hand, randomization=draw, frame_rate_hz=fps)
     if plan.from_view:
         plan = dataclasses.replace(plan, primitive=view_primitive or plan.primitive)
+    pose_from_view = plan.pose_from_view and perceived is not None
+    if pose_from_view:
+        env.aim(plan_pose(ObjectGeometry.from_perceived(perceived), plan.primitive, env.hand))
     obs = [env.reset()]
     truth = [env.privileged()]
     snaps = [env.save_state()]
@@ -187,7 +214,7 @@ def run_episode(plan: EpisodePlan, spec: ObjectSpec, hand: HandConfig | None = N
     meta = {
         "episode_index": plan.index, "object": spec.name, "category": spec.category, "primitive": plan.primitive,
         "seed": plan.seed, "draw": dataclasses.asdict(draw), "fps": fps,
-        "geometry": geometry,
+        "geometry": geometry, "grasp_pose": "view" if pose_from_view else "nominal",
     }
     return EpisodeResult(plan, _frame_columns(obs, truth, labels), labels, meta, rollout_steps,
                          time.perf_counter() - t0, env.physics_s)

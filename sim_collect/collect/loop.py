@@ -18,7 +18,9 @@ from pathlib import Path
 
 from graspprim.dataset.schema import EpisodeRecord
 from graspprim.sim_collect.collect.episode import (
+    DEFAULT_GRASP_POSE,
     DEFAULT_PRIMITIVE_MIX,
+    GRASP_POSES,
     EpisodePlan,
     EpisodeResult,
     plan_episodes,
@@ -52,6 +54,10 @@ class CollectConfig:
         primitive_mix: ``view`` (each episode's own depth view chooses, as the executor does), ``rule`` (the
             paper's width/thickness rule) or ``all`` (every primitive); see
             :data:`~graspprim.sim_collect.collect.episode.PRIMITIVE_MIXES`.
+        grasp: where each episode's pre-grasp pose comes from: ``view`` (planned on its depth view's perceived
+            object, as ``graspprim execute --grasp view`` runs; the catalog geometry's where the view sees no
+            object, recorded in the episode's ``grasp_pose``) or ``nominal`` (the catalog's geometry); see
+            :data:`~graspprim.sim_collect.collect.episode.GRASP_POSES`.
         consolidate_every: append staged episodes to the LeRobot files after this many new episodes (when they
             are at least :data:`CONSOLIDATE_MIN_GROWTH` of the open data file; the last append is unconditional).
     """
@@ -66,6 +72,7 @@ class CollectConfig:
     resume: bool = False
     fps: int = 100
     primitive_mix: str = DEFAULT_PRIMITIVE_MIX
+    grasp: str = DEFAULT_GRASP_POSE
     consolidate_every: int = 25
 
     def __post_init__(self) -> None:
@@ -75,13 +82,15 @@ class CollectConfig:
             raise ConfigError(f"workers must be >= 1, got {self.workers}")
         if self.episodes < 1:
             raise ConfigError(f"episodes must be >= 1, got {self.episodes}")
+        if self.grasp not in GRASP_POSES:
+            raise ConfigError(f"grasp must be one of {list(GRASP_POSES)}, got {self.grasp!r}")
         if 500 % self.fps:
             raise ConfigError(f"fps must divide the 500 Hz physics rate (e.g. 50, 100, 250), got {self.fps}")
 
     def identity(self) -> dict:
         """What must match for ``--resume`` to continue the same dataset."""
         return {"episodes": self.episodes, "seed": self.seed, "fps": self.fps, "primitive_mix": self.primitive_mix,
-                "objects": str(self.objects) if self.objects else "default"}
+                "grasp": self.grasp, "objects": str(self.objects) if self.objects else "default"}
 
 
 @dataclass
@@ -143,6 +152,7 @@ def _check_run_file(cfg: CollectConfig) -> None:
     path = cfg.out / RUN_FILE
     if path.exists():
         previous = json.loads(path.read_text())
+        previous.setdefault("grasp", "nominal")  # runs from before the view's poses planned on the catalog's
         if not cfg.resume:
             raise ConfigError(f"{cfg.out} already holds a collection; pass --resume to continue it or choose "
                               "another --out")
@@ -170,7 +180,7 @@ def collect(cfg: CollectConfig, on_start: Callable[[int, int], None] | None = No
     from graspprim.dataset.writer import DatasetWriter
 
     objects = load_catalog(cfg.objects)
-    plans = plan_episodes(objects, cfg.episodes, cfg.seed, cfg.primitive_mix)
+    plans = plan_episodes(objects, cfg.episodes, cfg.seed, cfg.primitive_mix, grasp=cfg.grasp)
     _check_run_file(cfg)
     writer = DatasetWriter(cfg.out, fps=cfg.fps)
     done = writer.completed_episodes()

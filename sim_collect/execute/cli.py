@@ -84,12 +84,14 @@ def _print_table(summary: dict, out: Path) -> None:
     from rich.table import Table
 
     table = Table(title=f"closed-loop execution ({out / 'summary.json'})")
-    for col in ("policy", "n", "success", "slip", "drop", "crush", "unseen success", "stop angle", "time to grasp"):
+    for col in ("policy", "n", "success", "slip", "drop", "crush", "no view", "unseen success", "stop angle",
+                "time to grasp"):
         table.add_column(col, justify="left" if col == "policy" else "right")
     for name, p in summary["policies"].items():
         unseen = f"{p['unseen']['success_rate']:.2f}" if p["unseen"] else "-"
         table.add_row(name, str(p["n_trials"]), *(_fmt(p, k, "{:.2f}") for k in ("success_rate", "slip_rate",
-                                                                                 "drop_rate", "crush_rate")),
+                                                                                 "drop_rate", "crush_rate",
+                                                                                 "no_view_rate")),
                       unseen, _fmt(p, "mean_stop_angle_deg", "{:.1f}"), _fmt(p, "mean_time_to_grasp_s", "{:.2f} s"))
     Console().print(table)
     if summary["cups"] is not None:
@@ -127,12 +129,15 @@ def execute(
                                      "first-contact, oracle, never or service:<name> (repeatable). Default: oracle, "
                                      "first-contact, never; plus fixed-angle and force-limit with --dataset, plus "
                                      "model:<name> for every artifact folder under --models."),
-    grasp: str = typer.Option("view", "--grasp", help="Where the primitive comes from: view (the best candidate "
-                              "of the trial's simulated depth view, by the width/thickness rule; the rule when it "
-                              "has none), learned (the primitive model in --models, or the service's of that name, "
-                              "on the same candidate; the view's choice also runs where they differ and "
-                              "summary.json's primitive_choice compares the two on the same trials) or rule (the "
-                              "width/thickness rule on the catalog sizes)."),
+    grasp: str = typer.Option("view", "--grasp", help="Where the grasp comes from: view (the primitive of the "
+                              "best candidate of the trial's simulated depth view, by the width/thickness rule, at "
+                              "the pose planned on the perceived object; a view without a candidate is a no_view "
+                              "trial), learned (the primitive model in --models, or the service's of that name, "
+                              "on the same candidate, at the perceived pose; the view's choice also runs where "
+                              "they differ and summary.json's primitive_choice compares the two on the same "
+                              "trials), nominal (the view's primitive at the pose planned on the catalog's sizes, "
+                              "the upper reference; the rule's primitive without a candidate) or rule (the "
+                              "width/thickness rule on the catalog sizes, nominal pose)."),
     primitive: str = typer.Option(None, help="Execute this primitive on every object (overrides --grasp)."),
     dataset: Path = typer.Option(None, "--dataset", help="Collected dataset the fixed-angle and force-limit "
                                  "baselines are tuned on."),

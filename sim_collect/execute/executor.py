@@ -3,12 +3,15 @@
 One *trial* is (object, trial number): its randomisation (object pose error, friction, mass, switch thresholds,
 suction time constants) is drawn from ``SeedSequence([seed, object_index, trial])`` and its depth view's noise from
 ``SeedSequence([seed, object_index, trial, 1])``, so every policy of a run sees the same physical trials and the
-same grasp. Per trial the primitive comes from the simulated depth view of the placed object
-(:mod:`graspprim.sim_collect.execute.grasp_view`; ``grasp="view"``, falling back to the rule when the view gives no
-candidate; ``grasp="learned"``: the primitive model's choice from the same candidate, and the view's rule choice is
-also executed where it differs, so both are scored on the same trials) or from paper 004's width/thickness rule
-(``grasp="rule"``, :func:`~graspprim.sim_collect.collect.rule.rule_primitive`). The hand approaches the primitive's
-pre-grasp pose (``plan_grasp``), then closes at the motor's speed one 10 ms frame at a time, asking the policy on
+same grasp. Per trial the grasp comes from the simulated depth view of the placed object
+(:mod:`graspprim.sim_collect.execute.grasp_view`): ``grasp="view"`` executes the best candidate's primitive at the
+pose planned on the perceived object (a view with no candidate is a ``no_view`` trial, not attempted);
+``grasp="learned"`` the primitive model's choice at that pose (and the view's rule choice too where it differs, so
+both are scored on the same trials); ``grasp="nominal"`` the view's primitive at the pose planned on the catalog's
+geometry (``plan_grasp``; the rule's primitive when the view gives no candidate), the upper reference; and
+``grasp="rule"`` paper 004's width/thickness rule on the catalog sizes
+(:func:`~graspprim.sim_collect.collect.rule.rule_primitive`) at the nominal pose. The hand approaches the pre-grasp
+pose, then closes at the motor's speed one 10 ms frame at a time, asking the policy on
 every frame's group {M, T, P, A}; it stops at the first yes or at full closure (180 deg) and scores the stop with
 :func:`~graspprim.sim_collect.collect.holding.try_hold` (lift 10 cm, hold 2 s), see :func:`classify_outcome`.
 Policies run in process or, as ``service:<name>``, over a running service's WebSocket ``/v1/stop/stream``.
@@ -24,22 +27,26 @@ from typing import Any
 
 import numpy as np
 
-from graspprim.sim_collect.collect.holding import OUTCOME_CRUSH, OUTCOME_HOLD, HoldResult, HoldTrial, try_hold
+from graspprim.sim_collect.collect.holding import HoldTrial, try_hold
 from graspprim.sim_collect.collect.rule import rule_primitive
 from graspprim.sim_collect.errors import ConfigError
 from graspprim.sim_collect.execute.cup_experiment import cup_block
 from graspprim.sim_collect.execute.grasp_view import (
     GRASP_SOURCES,
+    VIEW_POSE_SOURCES,
     PrimitiveChooser,
     ViewGrasp,
     choose_grasp,
+    true_width_m,
     view_cloud,
 )
 from graspprim.sim_collect.execute.policies import Policy, TrialContext
 from graspprim.sim_collect.execute.summary import OUTCOMES, RATE_KEYS, policy_block, primitive_choice
+from graspprim.sim_collect.execute.trial_row import TrialResult, classify_outcome, no_view_trial
 from graspprim.sim_collect.hand.config import MOTOR_ANGLE_MAX_DEG, HandConfig
 from graspprim.sim_collect.world.catalog import ObjectSpec
 from graspprim.sim_collect.world.env import GraspEnv, Randomization
+from graspprim.sim_collect.world.primitives import GraspPose, plan_grasp, section_outline
 
 __all__ = ["EXECUTION_TRIAL", "OUTCOMES", "RATE_KEYS", "TrialResult", "classify_outcome", "run_execution",
            "run_trial", "trial_draw", "trial_view"]
@@ -48,69 +55,6 @@ __all__ = ["EXECUTION_TRIAL", "OUTCOMES", "RATE_KEYS", "TrialResult", "classify_
 EXECUTION_TRIAL = HoldTrial()
 #: Called with the trial's environment at ``"stop"`` (before the lift) and ``"hold"`` (after the hold).
 FrameHook = Callable[[GraspEnv, str], None]
-
-
-@dataclass(frozen=True)
-class TrialResult:
-    """One policy's execution of one trial.
-
-    Attributes:
-        policy: policy name.
-        object: catalog object.
-        category: its category.
-        split: ``seen`` (the training catalog) or ``unseen``.
-        trial: trial number for this object.
-        primitive: the primitive executed.
-        rule_primitive: paper 004's width/thickness rule's primitive for the object.
-        grasp_source: ``view``, ``learned``, ``rule`` or ``fixed`` (one primitive for every object).
-        view_primitive: the depth view's best candidate's primitive (``None``: no view taken or no candidate).
-        view_matches_rule: ``view_primitive == rule_primitive`` (``None`` without a view primitive).
-        view_points: points in the depth view (0 without a view).
-        view_candidate: the view's best candidate as ``/v1/grasp`` returns it (m), or ``None``.
-        view_centre_error_m: its horizontal distance from the true object centre (m), or ``None``.
-        outcome: ``success``, ``drop``, ``slip`` or ``crush`` (:func:`classify_outcome`).
-        stopped_by_policy: False when closing reached 180 deg without a stop.
-        stop_angle_deg: motor angle at the stop (deg).
-        stop_bin: its 5-degree bin.
-        stop_load_nm: the servo load reading at the stop (N·m).
-        tightened_deg: degrees the policy closed further during the lift and hold (0: it held still).
-        frames_to_stop: closing frames before the stop.
-        time_to_grasp_s: simulated closing time from the pre-grasp pose to the stop (s).
-        slip_m, lifted_m, max_squeeze_n: from the lift-and-hold (m, m, N).
-        deform_rate: peak rim deform rate during the lift-and-hold for soft cups, else ``None``.
-        learned_primitive: the primitive model's choice for the view's best candidate (``None``: no chooser or
-            no candidate).
-        view_primitive_outcome: with ``grasp_source`` ``learned``, the outcome of ``view_primitive`` executed on
-            the same trial by the same policy (``outcome`` itself when the two choices agree), else ``None``.
-    """
-
-    policy: str
-    object: str
-    category: str
-    split: str
-    trial: int
-    primitive: str
-    rule_primitive: str
-    grasp_source: str
-    view_primitive: str | None
-    view_matches_rule: bool | None
-    view_points: int
-    view_candidate: dict | None
-    view_centre_error_m: float | None
-    outcome: str
-    stopped_by_policy: bool
-    stop_angle_deg: float
-    stop_bin: int
-    stop_load_nm: float
-    tightened_deg: float
-    frames_to_stop: int
-    time_to_grasp_s: float
-    slip_m: float
-    lifted_m: float
-    max_squeeze_n: float
-    deform_rate: float | None
-    learned_primitive: str | None = None
-    view_primitive_outcome: str | None = None
 
 
 def trial_draw(seed: int, object_index: int, trial: int) -> Randomization:
@@ -135,29 +79,15 @@ def trial_view(spec: ObjectSpec, draw: Randomization, seed: int, object_index: i
     """
     env = GraspEnv(spec, rule_primitive(spec, hand), hand=hand, randomization=draw)
     rng = np.random.default_rng(np.random.SeedSequence([seed, object_index, trial, 1]))
+    outline, yaw = section_outline(spec), np.radians(draw.object_yaw_deg)  # the truth, for the width error only
     return choose_grasp(view_cloud(env, rng), env.probe.object_position()[:2], service=service, api_key=api_key,
-                        chooser=chooser)
-
-
-def classify_outcome(result: HoldResult, hold: HoldTrial) -> str:
-    """``success`` (held, not crushed), ``crush``, ``slip`` or ``drop`` of one lift-and-hold.
-
-    A trial that fails by moving more than ``hold.slip_tol_m`` relative to the fingertips is a ``slip`` when
-    the object had been lifted at least half the lift height (``result.lifted_m >= hold.lift_m / 2``): it was
-    raised and then slid in (or out of) the grip. Otherwise it is a ``drop``: it stayed on (or fell back to)
-    the table.
-    """
-    if result.outcome == OUTCOME_HOLD:
-        return "success"
-    if result.outcome == OUTCOME_CRUSH:
-        return "crush"
-    return "slip" if result.lifted_m >= hold.lift_m / 2 else "drop"
+                        chooser=chooser, width_of=lambda closing_yaw: true_width_m(outline, yaw, closing_yaw))
 
 
 def run_trial(spec: ObjectSpec, policy: Policy, draw: Randomization, primitive: str | None = None,
               hand: HandConfig | None = None, hold: HoldTrial = EXECUTION_TRIAL, trial: int = 0,
               split: str = "seen", view: ViewGrasp | None = None, grasp_source: str | None = None,
-              on_frame: FrameHook | None = None) -> TrialResult:
+              on_frame: FrameHook | None = None, pose: GraspPose | None = None) -> TrialResult:
     """Approach, close until ``policy`` says stop (or 180 deg), lift, hold and score one trial.
 
     Args:
@@ -171,11 +101,14 @@ def run_trial(spec: ObjectSpec, policy: Policy, draw: Randomization, primitive: 
         view: the trial's depth-view grasp, recorded in the row.
         grasp_source: where ``primitive`` came from (default ``rule`` or ``fixed`` as ``primitive`` is given).
         on_frame: called at the stop and at the end of the hold (e.g. to render frames).
+        pose: the pre-grasp pose of ``primitive`` (e.g. :meth:`ViewGrasp.plan`); ``None`` plans on the catalog's
+            geometry.
     """
     rule = rule_primitive(spec, hand)
     source = grasp_source or ("fixed" if primitive else "rule")
     primitive = primitive or rule
     env = GraspEnv(spec, primitive, hand=hand, randomization=draw)
+    env.aim(pose or plan_grasp(spec, primitive, hand))  # the catalog entry's geometry unless a pose is given
     obs = env.reset()
     t0 = obs.time_s
     # Only the oracle is handed the simulation; every other policy works from the measured observation alone.
@@ -217,7 +150,8 @@ def run_trial(spec: ObjectSpec, policy: Policy, draw: Randomization, primitive: 
         stop_bin=int(stop_obs.A_bin), stop_load_nm=float(stop_obs.L_nm), tightened_deg=float(sum(tightened)),
         frames_to_stop=frames, time_to_grasp_s=float(stop_obs.time_s - t0),
         slip_m=float(result.slip_m), lifted_m=float(result.lifted_m), max_squeeze_n=float(result.max_squeeze_n),
-        deform_rate=float(result.max_deform_rate) if spec.soft else None)
+        deform_rate=float(result.max_deform_rate) if spec.soft else None,
+        palm_pos_world=[float(v) for v in env.pose.palm_pos_world], yaw_rad=float(env.pose.yaw_rad))
 
 
 @dataclass(frozen=True)
@@ -240,19 +174,30 @@ class _ObjectJob:
         for j in range(self.trials):
             draw = trial_draw(self.seed, k, j)
             view, chosen, source = None, self.primitive, "fixed" if self.primitive else self.grasp
-            if self.primitive is None and self.grasp in ("view", "learned"):
+            pose = other_pose = None
+            if self.primitive is None and self.grasp != "rule":
                 view = trial_view(spec, draw, self.seed, k, j, hand=self.hand, service=self.service,
                                   api_key=self.api_key, chooser=self.chooser)
                 learned = self.grasp == "learned" and view.learned_primitive is not None
                 chosen = view.learned_primitive if learned else view.primitive  # None (no candidate): the rule's
-                source = "learned" if learned else "view" if chosen else "rule"
+                if self.grasp == "nominal":
+                    source = "nominal" if chosen else "rule"
+                elif chosen is not None:
+                    source = "learned" if learned else "view"
+                    pose = view.plan(chosen, self.hand)
+                    other_pose = view.plan(view.primitive, self.hand) if learned else None
             for policy in policies:
+                if self.grasp in VIEW_POSE_SOURCES and pose is None and self.primitive is None:
+                    rows.append(no_view_trial(spec, policy, view, j, split, self.grasp, self.hand))
+                    if progress is not None:
+                        progress(rows[-1])
+                    continue
                 row = run_trial(spec, policy, draw, primitive=chosen, hand=self.hand, hold=self.hold, trial=j,
-                                split=split, view=view, grasp_source=source)
+                                split=split, view=view, grasp_source=source, pose=pose)
                 if source == "learned":  # the rule's choice on the same trial, for the comparison
                     other = row if view.primitive == chosen else run_trial(
                         spec, policy, draw, primitive=view.primitive, hand=self.hand, hold=self.hold, trial=j,
-                        split=split, view=view, grasp_source="view")
+                        split=split, view=view, grasp_source="view", pose=other_pose)
                     row = replace(row, view_primitive_outcome=other.outcome)
                 rows.append(row)
                 if progress is not None:
@@ -289,8 +234,9 @@ def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policie
         policies: the policies (distinct names).
         unseen: objects the models were not trained on (reported as the ``unseen`` split).
         primitive: execute this primitive on every object (overrides ``grasp``).
-        grasp: ``view`` (the depth view's best candidate's primitive), ``learned`` (``chooser``'s choice for that
-            candidate; the view's is executed too where it differs) or ``rule`` (the width/thickness rule).
+        grasp: ``view`` (the depth view's best candidate's primitive at the pose planned on the perceived object),
+            ``learned`` (``chooser``'s choice for that candidate; the view's is executed too where it differs),
+            ``nominal`` (the view's primitive at the catalog-geometry pose) or ``rule`` (the width/thickness rule).
         service: base URL of a running service: the view's grasp is asked of its ``POST /v1/grasp``.
         api_key: the service's API key.
         progress: called after each policy's trial (with ``workers > 1``: as each object's trials complete).

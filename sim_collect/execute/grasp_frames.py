@@ -21,6 +21,7 @@ from graspprim.sim_collect.execute.policies import Policy
 from graspprim.sim_collect.hand.config import HandConfig
 from graspprim.sim_collect.world.catalog import ObjectSpec
 from graspprim.sim_collect.world.env import GraspEnv
+from graspprim.sim_collect.world.primitives import GraspPose
 
 __all__ = ["best_policy", "render_grasp_frames"]
 
@@ -83,9 +84,12 @@ def render_grasp_frames(summary: dict[str, Any], specs: Sequence[ObjectSpec], po
         spec = specs[k]
         row = next(t for t in summary["trials"] if t["policy"] == policy.name and t["object"] == spec.name
                    and t["trial"] == 0)
+        if row["palm_pos_world"] is None:  # not attempted: the view gave no grasp
+            continue
         shots = _Shots(size)
+        pose = GraspPose.at(row["primitive"], np.asarray(row["palm_pos_world"]), row["yaw_rad"])
         again = run_trial(spec, policy, trial_draw(seed, k, 0), primitive=row["primitive"], hand=hand, hold=hold,
-                          split=row["split"], on_frame=shots)
+                          split=row["split"], on_frame=shots, pose=pose)
         titles = [f"{spec.name}: {again.primitive}, stop at {again.stop_angle_deg:.0f} deg",
                   f"end of the lift-and-hold: {again.outcome}"]  # early for a crush, slip or drop
         path = save_montage(shots.images, titles, out_dir / f"{spec.name}.png")

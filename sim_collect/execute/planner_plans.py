@@ -1,7 +1,8 @@
 """From the trial's depth view to a planner's fingertips: perceive the object, run the planner, map its contacts.
 
 The planners see what the soft hand sees: the single-view cloud of the trial's placed object (the simulated
-depth camera of :data:`graspprim.sim_collect.collect.episode.CAMERA`, the same rays and the same noise seed as
+depth camera of :data:`graspprim.sim_collect.collect.episode.PLANNER_CAMERA`, the soft hand's camera at the
+resolution the planners were tuned with, and the same noise seed as
 :func:`graspprim.sim_collect.execute.executor.trial_view`) and the object box the feature pipeline fits to it
 (:func:`graspprim.features.selection.select_grasps`: an upright box, x along the longer horizontal side). Never
 the catalog: sizes, pose and shape come from the view. Each planner gets that box in its own input form:
@@ -128,13 +129,13 @@ def perceive(spec: ObjectSpec, draw: Randomization, seed: int, object_index: int
     """
     from graspprim.features.errors import FeaturesError
     from graspprim.features.selection import select_grasps
-    from graspprim.sim_collect.collect.episode import CAMERA
+    from graspprim.sim_collect.collect.episode import PLANNER_CAMERA
 
     model = mujoco.MjModel.from_xml_string(object_scene_xml(spec, scene_options(draw), hand))
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     rng = np.random.default_rng(np.random.SeedSequence([seed, object_index, trial, 1]))
-    cloud = capture_point_cloud(model, data, CAMERA, rng)
+    cloud = capture_point_cloud(model, data, PLANNER_CAMERA, rng)
     try:
         frame = select_grasps(cloud).frame
     except (FeaturesError, ValueError, ArithmeticError, IndexError, np.linalg.LinAlgError):

@@ -11,10 +11,11 @@ import numpy as np
 __all__ = ["OUTCOMES", "RATE_KEYS", "best_per_category", "category_table", "policy_block", "primitive_choice",
            "rates"]
 
-#: Outcome names of a trial.
-OUTCOMES = ("success", "drop", "slip", "crush")
+#: Outcome names of a trial: ``no_view`` is a trial the hand did not attempt because its depth view gave no
+#: grasp (``--grasp view``: the nominal pose is not put in its place).
+OUTCOMES = ("success", "drop", "slip", "crush", "no_view")
 #: The rate keys of every summary block.
-RATE_KEYS = ("success_rate", "drop_rate", "crush_rate", "slip_rate")
+RATE_KEYS = ("success_rate", "drop_rate", "crush_rate", "slip_rate", "no_view_rate")
 
 
 def rates(rows: list[Any]) -> dict[str, Any]:
@@ -25,13 +26,18 @@ def rates(rows: list[Any]) -> dict[str, Any]:
     count = {o: sum(r.outcome == o for r in rows) for o in OUTCOMES}
     cups = [r.deform_rate for r in rows if r.deform_rate is not None]
     viewed = [r.view_matches_rule for r in rows if r.view_matches_rule is not None]
+    tried = [r for r in rows if r.outcome != "no_view"]  # the means are over the trials the hand attempted
+
+    def mean(values: list[float]) -> float | None:
+        return float(np.mean(values)) if values else None
+
     return {
         "n_trials": n,
-        **{f"{o}_rate": count[o] / n for o in ("success", "drop", "crush", "slip")},
-        "mean_stop_angle_deg": float(np.mean([r.stop_angle_deg for r in rows])),
-        "mean_frames_to_stop": float(np.mean([r.frames_to_stop for r in rows])),
-        "mean_time_to_grasp_s": float(np.mean([r.time_to_grasp_s for r in rows])),
-        "mean_max_squeeze_n": float(np.mean([r.max_squeeze_n for r in rows])),
+        **{f"{o}_rate": count[o] / n for o in OUTCOMES},
+        "mean_stop_angle_deg": mean([r.stop_angle_deg for r in tried]),
+        "mean_frames_to_stop": mean([r.frames_to_stop for r in tried]),
+        "mean_time_to_grasp_s": mean([r.time_to_grasp_s for r in tried]),
+        "mean_max_squeeze_n": mean([r.max_squeeze_n for r in tried]),
         "mean_cup_deform_rate": float(np.mean(cups)) if cups else None,
         "view_rule_agreement": float(np.mean(viewed)) if viewed else None,
     }

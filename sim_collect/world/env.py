@@ -203,6 +203,17 @@ class GraspEnv:
         self._state_size = mujoco.mj_stateSize(m, _STATE_SPEC)
         self.physics_s = 0.0  # wall time spent inside mj_step (benchmarks compare against it)
 
+    def aim(self, pose: GraspPose) -> None:
+        """Approach ``pose`` instead of the catalog-geometry plan (e.g. one planned on the depth view).
+
+        Raises:
+            ConfigError: ``pose`` is of another primitive (the scene was built for this one's approach).
+        """
+        if pose.primitive != self.primitive:
+            raise ConfigError(f"pose is for primitive {pose.primitive!r}, the environment was built for "
+                              f"{self.primitive!r}")
+        self.pose = pose
+
     # -- lifecycle ---------------------------------------------------------------------------
     def reset(self, approach_time_s: float = 0.3, settle_time_s: float = 0.1) -> Observation:
         """Place the hand at the standoff, move it to the pre-grasp pose and return the first group."""

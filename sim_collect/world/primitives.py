@@ -1,7 +1,9 @@
 """The three grasp primitives of paper 004 (Sec. III) as pre-grasp hand poses.
 
-Poses are planned on the object's nominal pose (centred at the origin, yaw 0); the collection
-loop then perturbs the object's real pose, as a perception error would.
+Poses are planned on an :class:`ObjectGeometry`: the object as the depth view perceives it (its box frame,
+section outline and support, :meth:`ObjectGeometry.from_perceived`, what ``--grasp view`` executes) or the
+catalog's nominal geometry at the origin (:func:`plan_grasp`, ``--grasp nominal``), where the draw's pose error
+then stands in for perception. The fingers close across the narrower horizontal side of either.
 
 * **fingertip** (top approach): the fingertip pads are aimed at the object's centre; for objects
   lying on the table the palm is set so that the closing tips brush the table and their pads meet
@@ -24,7 +26,9 @@ loop then perturbs the object's real pose, as a perception error would.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -45,6 +49,12 @@ TIP_SWEEP_CLEARANCE = -0.0035  # m, relative to a straight vertical finger
 TIP_PAD_OFFSET = 0.010  # m, fingertip pad centre above the tip's end (the pad is flush with it)
 PALM_PAD_HEIGHT_MIN = -0.014  # m, lowest closed fingertip pad centre relative to a short flat object's lower edge
 STANDOFF = 0.05  # m, pre-grasp distance back along the approach
+ROUND_SECTION_RATIO = 1.1  # horizontal sides closer than this are a round (or square) section
+WRAP_MARGIN = 0.004  # m, clearance on each side between the open fingers and the object's widest section
+# m, more clearance around a perceived section: a depth view loses the silhouette's last pixel at grazing incidence
+# (2.3 mm on the table at QVGA) and places the box centre within ~2 mm, so a view-planned wrap stood ~3-11 mm
+# closer to the 7-10 cm paper cups than the catalog plan and squeezed them out of round (deform 1.05-1.10)
+PERCEIVED_CLEARANCE = 0.003
 
 
 @dataclass(frozen=True)
@@ -65,6 +75,14 @@ class GraspPose:
     yaw_rad: float
     approach_dir_world: np.ndarray
 
+    @classmethod
+    def at(cls, primitive: str, palm_pos_world: np.ndarray, yaw_rad: float) -> GraspPose:
+        """The pose of ``primitive`` with its palm at ``palm_pos_world`` (m) and wrist yaw ``yaw_rad`` (rad)."""
+        approach = APPROACH_OF[check_primitive(primitive)]
+        direction = (np.array([math.cos(yaw_rad), math.sin(yaw_rad), 0.0]) if approach == "side"
+                     else np.array([0.0, 0.0, -1.0]))
+        return cls(primitive, approach, np.asarray(palm_pos_world, dtype=float), float(yaw_rad), direction)
+
     @property
     def code(self) -> int:
         """M in the paper's data group (1 fingertip, 2 palm, 3 wrapping)."""
@@ -75,19 +93,25 @@ class GraspPose:
         return self.palm_pos_world - STANDOFF * self.approach_dir_world
 
 
+def convex_outline(points_xy: np.ndarray, n: int = 72) -> np.ndarray:
+    """The convex outline of 2-D points about the origin (inside it), sampled at ``n`` even angles (n, 2)."""
+    from scipy.spatial import ConvexHull
+
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    eq = ConvexHull(np.asarray(points_xy, dtype=float)).equations  # n . p + c <= 0 inside
+    u = np.stack([np.cos(t), np.sin(t)], axis=1)
+    along = u @ eq[:, :2].T
+    with np.errstate(divide="ignore"):
+        radius = np.where(along > 1e-12, -eq[:, 2] / along, np.inf).min(axis=1)
+    return u * radius[:, None]
+
+
 def section_outline(spec: ObjectSpec, n: int = 72) -> np.ndarray:
     """Outline of the object's horizontal cross-section at its widest, in its own frame (m), (n, 2)."""
     ex, ey, _ = spec.extents()
     t = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    if spec.shape == "mesh":  # the convex outline of the mesh seen from above, sampled by angle
-        from scipy.spatial import ConvexHull
-
-        eq = ConvexHull(np.asarray(spec.prepared_mesh().vertices_m)[:, :2]).equations  # n . p + c <= 0 inside
-        u = np.stack([np.cos(t), np.sin(t)], axis=1)
-        along = u @ eq[:, :2].T
-        with np.errstate(divide="ignore"):
-            radius = np.where(along > 1e-12, -eq[:, 2] / along, np.inf).min(axis=1)
-        return u * radius[:, None]
+    if spec.shape == "mesh":  # the convex outline of the mesh seen from above
+        return convex_outline(np.asarray(spec.prepared_mesh().vertices_m)[:, :2], n)
     if spec.shape == "box":
         u = np.stack([np.cos(t), np.sin(t)], axis=1)
         scale = np.max(np.abs(u) / np.array([ex / 2, ey / 2]), axis=1)
@@ -100,7 +124,61 @@ def section_outline(spec: ObjectSpec, n: int = 72) -> np.ndarray:
     return np.stack([ex / 2 * np.cos(t), ey / 2 * np.sin(t)], axis=1)  # circle or ellipse
 
 
-def wrap_gap(outline_xy: np.ndarray, hand: HandConfig, margin: float = 0.004) -> float:
+@dataclass(frozen=True)
+class ObjectGeometry:
+    """What the grasp planner knows of the object: an upright box, its section outline, what it rests on.
+
+    Built from the catalog (:meth:`nominal`, the object at the origin with yaw 0, as the scene places it before the
+    draw's pose error) or from the depth view (:meth:`from_perceived`, the feature pipeline's
+    :class:`graspprim.features.perceived.PerceivedObject`): the planner reads nothing else.
+
+    Attributes:
+        center_xy_world: (2,) box centre in the table plane (m).
+        yaw_rad: angle of the box's x axis from the world x axis (rad).
+        extents_m: (3,) box extents along its x, y and up axes (m).
+        base_z_m: height of the box's bottom (m): the table's, or the stand's top under a flat object on edge.
+        table_z_m: height of the table top (m).
+        on_stand: a thin flat object standing on edge in a stand (the palm primitive keeps its pads on the faces).
+        outline_xy_m: (n, 2) horizontal section outline in the box frame about its centre (m).
+        clearance_m: extra clearance the wrapping fingers keep from the outline for its uncertainty (m).
+
+    The fingers close across the box's narrower horizontal side, as for the catalog geometry: the view's candidate
+    is a top-down grasp whose closing axis need not suit a side wrap, and the stop models learn on these poses.
+    """
+
+    center_xy_world: np.ndarray
+    yaw_rad: float
+    extents_m: np.ndarray
+    base_z_m: float
+    table_z_m: float
+    on_stand: bool
+    outline_xy_m: np.ndarray
+    clearance_m: float = 0.0
+
+    @classmethod
+    def nominal(cls, spec: ObjectSpec, hand: HandConfig | None = None) -> ObjectGeometry:
+        """The catalog's geometry of ``spec`` at its nominal pose (centred at the origin, yaw 0)."""
+        slot = needs_slot(spec)
+        return cls(np.zeros(2), 0.0, np.asarray(spec.extents(), dtype=float),
+                   support_height(spec, hand or HandConfig()) if slot else 0.0, 0.0, slot, section_outline(spec))
+
+    @classmethod
+    def from_perceived(cls, perceived: Mapping[str, Any]) -> ObjectGeometry:
+        """The geometry of a perceived object as ``POST /v1/grasp`` returns it (its ``object`` field).
+
+        Raises:
+            ConfigError: a field is missing (the message names it).
+        """
+        try:
+            return cls(np.asarray(perceived["center_xy_world"], dtype=float), float(perceived["yaw_rad"]),
+                       np.asarray(perceived["extents_m"], dtype=float), float(perceived["base_z_m"]),
+                       float(perceived["table_z_m"]), bool(perceived["on_stand"]),
+                       np.asarray(perceived["outline_xy_m"], dtype=float).reshape(-1, 2), PERCEIVED_CLEARANCE)
+        except KeyError as exc:
+            raise ConfigError(f"the perceived object lacks the field {exc.args[0]!r}") from None
+
+
+def wrap_gap(outline_xy: np.ndarray, hand: HandConfig, margin: float = WRAP_MARGIN) -> float:
     """Palm-to-object gap of the wrapping primitive, set from the object's width profile (m).
 
     The open hand is a V: at distance s in front of the palm the fingers' inner faces are
@@ -151,37 +229,62 @@ def check_primitive(primitive: str) -> str:
     return primitive
 
 
+def _in_yaw_range(yaw_rad: float) -> tuple[float, bool]:
+    """``yaw_rad`` moved by a multiple of pi into (-pi/4, 3pi/4] (the nominal 0 and pi/2 inside), and whether by
+    an odd one (the hand then faces the other way along the same line)."""
+    k = math.ceil((yaw_rad - 0.75 * math.pi) / math.pi - 1e-12)
+    return yaw_rad - k * math.pi, k % 2 == 1
+
+
+def _yaw_offset(primitive: str, closing: int) -> float:
+    """Wrist yaw relative to the box's x axis when the fingers close along box axis ``closing`` (rad)."""
+    if primitive == "wrapping":  # the hand approaches along the other axis
+        return 0.0 if closing == 1 else math.pi / 2
+    return math.pi / 2 if closing == 1 else 0.0
+
+
 def plan_grasp(spec: ObjectSpec, primitive: str, hand: HandConfig | None = None) -> GraspPose:
-    """The pre-grasp pose of ``primitive`` for ``spec`` at its nominal pose."""
+    """The pre-grasp pose of ``primitive`` for ``spec`` at its nominal pose (the catalog's geometry)."""
+    return plan_pose(ObjectGeometry.nominal(spec, hand), primitive, hand)
+
+
+def plan_pose(geometry: ObjectGeometry, primitive: str, hand: HandConfig | None = None) -> GraspPose:
+    """The pre-grasp pose of ``primitive`` for an object of ``geometry`` (see the module docstring)."""
     hand = hand or HandConfig()
     check_primitive(primitive)
-    ex, ey, ez = spec.extents()
-    base = support_height(spec, hand) if needs_slot(spec) else 0.0
+    extents = geometry.extents_m
+    ex, ey, ez = (float(v) for v in extents)
+    closing = 1 if ey <= ex else 0  # the box axis the fingers close along: across the narrower side
+    if ey <= ex < ROUND_SECTION_RATIO * ey:
+        # A round or square section closes alike across either axis, and a view's box of it (x its longer side) has
+        # any yaw: take the axis that turns the wrist nearest the catalog plan's (wrap from -x, pinch across y),
+        # which is the catalog geometry's own choice at yaw 0.
+        closing = min((1, 0), key=lambda c: abs(_in_yaw_range(geometry.yaw_rad + _yaw_offset(primitive, c)
+                                                              - _yaw_offset(primitive, 1))[0]))
+    base, table = geometry.base_z_m, geometry.table_z_m
     top = base + ez
     centre_z = base + ez / 2
     length = hand.finger_length
+    centre = np.array([*geometry.center_xy_world, 0.0])
     if primitive == "wrapping":
-        # Close across the narrower horizontal side, approaching along the longer one.
-        yaw = 0.0 if ey <= ex else math.pi / 2
-        outline = section_outline(spec)
-        if ey > ex:
-            outline = outline[:, ::-1]
-            depth = ey
-        else:
-            depth = ex
-        gap = wrap_gap(outline, hand)
-        z = min(max(centre_z, hand.finger_width / 2 + 0.004), max(top - 0.01, hand.finger_width / 2 + 0.004))
+        # Close along the closing axis, approaching along the other one.
+        along = 1 - closing
+        outline = geometry.outline_xy_m if along == 0 else geometry.outline_xy_m[:, ::-1]
+        yaw, flipped = _in_yaw_range(geometry.yaw_rad + _yaw_offset(primitive, closing))
+        gap = wrap_gap(-outline if flipped else outline, hand, margin=WRAP_MARGIN + geometry.clearance_m)
+        low = table + hand.finger_width / 2 + 0.004
+        z = min(max(centre_z, low), max(top - 0.01, low))
         approach = np.array([math.cos(yaw), math.sin(yaw), 0.0])
-        pos = -approach * (depth / 2 + gap) + np.array([0.0, 0.0, z])
-        return GraspPose(primitive, "side", pos, yaw, approach)
-    # Top approach: hand x (closing) along the narrower horizontal side.
-    yaw = math.pi / 2 if ey <= ex else 0.0
+        return GraspPose.at(primitive, centre - approach * (float(extents[along]) / 2 + gap) + np.array([0.0, 0.0, z]),
+                            yaw)
+    # Top approach: hand x (closing) along the closing axis.
+    yaw, _ = _in_yaw_range(geometry.yaw_rad + _yaw_offset(primitive, closing))
     if primitive == "fingertip":
-        z = max(centre_z + length - TIP_PAD_OFFSET, length + TIP_SWEEP_CLEARANCE)
+        z = max(centre_z + length - TIP_PAD_OFFSET, table + length + TIP_SWEEP_CLEARANCE)
     else:
-        z = max(top + 0.002, length + TABLE_CLEARANCE)
-        if needs_slot(spec):  # a short object: keep the closed fingertip pads on its faces (see pinch_depth)
-            t = min(ex, ey)
+        z = max(top + 0.002, table + length + TABLE_CLEARANCE)
+        if geometry.on_stand:  # a short object: keep the closed fingertip pads on its faces (see pinch_depth)
+            t = float(extents[closing])
             pad_height = max(PALM_PAD_HEIGHT_MIN, hand.fingertip_thickness / 2 - 2.0 * t)
             z = max(z, base + pad_height + pinch_depth(hand, t / 2))
-    return GraspPose(primitive, "top", np.array([0.0, 0.0, z]), yaw, np.array([0.0, 0.0, -1.0]))
+    return GraspPose.at(primitive, centre + np.array([0.0, 0.0, z]), yaw)

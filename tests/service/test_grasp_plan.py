@@ -44,6 +44,20 @@ def test_grasp_three_body_types_agree(client, cloud) -> None:
     assert c.json() == body
 
 
+def test_grasp_answers_the_perceived_object(client, cloud) -> None:
+    """The object a planner places the hand from: the 40 x 60 x 80 mm box on the table, whole from one view."""
+    body = client.post("/v1/grasp", json={"points": cloud.tolist()}).json()
+    seen = body["object"]
+    assert np.allclose(seen["extents_m"], [0.06, 0.04, 0.08], atol=0.006) and not seen["on_stand"]
+    assert np.hypot(*seen["center_xy_world"]) < 0.005 and abs(seen["table_z_m"]) < 0.002
+    assert body["candidates"][seen["candidate_rank"]]["primitive"] == seen["primitive"] and seen["closing_axis"] == 1
+    outline = np.asarray(seen["outline_xy_m"])
+    assert outline.shape[1] == 2 and np.all(np.abs(outline) <= np.array([0.03, 0.02]) + 0.004)
+    table = np.column_stack([np.random.default_rng(0).uniform(-0.2, 0.2, (600, 2)), np.zeros(600)])
+    empty = client.post("/v1/grasp", json={"points": table.tolist()}).json()  # nothing on it to grasp
+    assert empty["candidates"] == [] and empty["object"] is None and empty["reason"]
+
+
 def test_grasp_ply_upload(client, cloud, tmp_path) -> None:
     from graspprim.features.cloud_io import save_cloud
 

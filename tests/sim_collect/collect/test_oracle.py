@@ -53,14 +53,17 @@ def test_plans_cycle_the_catalog_with_the_rule_or_every_primitive(catalog):
 
 
 def test_view_mix_executes_the_primitive_the_episode_view_chooses(catalog):
-    """The default mix runs what ``execute --grasp view`` would: a phone's top view is wider than the palm's
-    limit, so it is wrapped, while the rule on the catalog sizes says palm; the frames say so too (M = 3)."""
-    phone = find_object(catalog, "phone")
-    view_plan = next(p for p in plan_episodes(catalog, len(catalog), seed=0) if p.object_name == "phone")
-    assert view_plan.from_view and view_plan.primitive == "palm"  # the rule's, until the view has chosen
-    result = run_episode(view_plan, phone)
-    assert result.plan.primitive == result.meta["primitive"] == "wrapping"
-    assert result.plan.task == "grasp phone with wrapping"
-    assert set(result.frames["observation.state"][:, 0]) == {3.0}
-    rule_plan = dataclasses.replace(view_plan, from_view=False)
-    assert run_episode(rule_plan, phone).meta["primitive"] == "palm"
+    """The default mix runs what ``execute --grasp view`` would: the 40 mm cup's view (its rim at grazing
+    incidence drops out) is narrower than the palm's 40 mm limit, so it goes into the palm, while the rule on the
+    catalog sizes says wrapping; the frames say so too (M = 2), and the pose is planned on the view."""
+    cup = find_object(catalog, "paper_cup_40")
+    view_plan = next(p for p in plan_episodes(catalog, len(catalog), seed=0) if p.object_name == cup.name)
+    assert view_plan.from_view and view_plan.primitive == "wrapping"  # the rule's, until the view has chosen
+    result = run_episode(view_plan, cup)
+    assert result.plan.primitive == result.meta["primitive"] == "palm"
+    assert result.plan.task == f"grasp {cup.name} with palm"
+    assert set(result.frames["observation.state"][:, 0]) == {2.0}
+    assert result.meta["grasp_pose"] == "view"
+    rule_plan = dataclasses.replace(view_plan, from_view=False, pose_from_view=False)
+    rule = run_episode(rule_plan, cup)
+    assert rule.meta["primitive"] == "wrapping" and rule.meta["grasp_pose"] == "nominal"

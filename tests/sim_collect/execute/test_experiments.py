@@ -101,8 +101,11 @@ def test_view_primitive_is_executed_and_recorded(catalog):
     assert view[0]["rule_primitive"] == "palm" and view[0]["view_matches_rule"] is True
     assert view[0]["grasp_source"] == "view" and view[0]["view_points"] > 1000
     assert view[0]["view_candidate"]["width"] < 0.02 and view[0]["view_centre_error_m"] < 0.02
-    assert view[1]["view_primitive"] is None and view[1]["grasp_source"] == "rule"  # too small to segment
-    assert view[1]["primitive"] == "fingertip"
+    # a 16 mm marble gives fewer object points than the pipeline needs: not attempted under view, and why
+    assert view[1]["view_primitive"] is None and view[1]["outcome"] == "no_view"
+    assert "points" in view[1]["view_reason"]
+    nominal = run_execution([marble], 1, 0, [NeverPolicy()], grasp="nominal")["trials"][0]
+    assert nominal["grasp_source"] == "rule" and nominal["primitive"] == "fingertip"  # the rule stands in
     rule = run_execution([phone], 1, 0, [NeverPolicy()], grasp="rule")["trials"][0]
     assert rule["primitive"] == "palm" and rule["grasp_source"] == "rule" and rule["view_primitive"] is None
     with pytest.raises(ConfigError, match="'camera'"):

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
 
 from graspprim.sim_collect.errors import ConfigError
 from graspprim.sim_collect.execute.executor import EXECUTION_TRIAL, trial_draw
-from graspprim.sim_collect.execute.grasp_view import view_cloud
 from graspprim.sim_collect.execute.planner_gripper import FingertipPlan, object_scene_xml
 from graspprim.sim_collect.execute.planner_plans import perceive, plan_fingertips, scene_options
 from graspprim.sim_collect.execute.planner_trial import NOT_APPLICABLE, add_planner_rows, run_planner_trial
@@ -56,11 +57,18 @@ def test_each_planner_presses_with_its_own_force():
 
 
 def test_the_planner_sees_the_soft_hands_depth_view():
+    """The same scene, camera pose and noise seed as the soft hand's view, at the planners' 160 x 120."""
+    from graspprim.sim_collect.collect.episode import CAMERA, PLANNER_CAMERA
+    from graspprim.sim_collect.world.depth_camera import capture_point_cloud
+
     draw = trial_draw(3, 1, 2)
     _, cloud = perceive(BOX, draw, 3, 1, 2)
     env = GraspEnv(BOX, "wrapping", randomization=draw)
-    hand_cloud = view_cloud(env, np.random.default_rng(np.random.SeedSequence([3, 1, 2, 1])))
+    mujoco.mj_forward(env.model, env.data)
+    hand_cloud = capture_point_cloud(env.model, env.data, PLANNER_CAMERA,
+                                     np.random.default_rng(np.random.SeedSequence([3, 1, 2, 1])))
     assert np.array_equal(cloud, hand_cloud)
+    assert PLANNER_CAMERA == dataclasses.replace(CAMERA, width=160, height=120)
 
 
 def test_the_object_is_placed_as_in_the_soft_hands_scene():
