@@ -94,6 +94,14 @@ def _print_table(summary: dict, out: Path) -> None:
                                                                                  "no_view_rate")),
                       unseen, _fmt(p, "mean_stop_angle_deg", "{:.1f}"), _fmt(p, "mean_time_to_grasp_s", "{:.2f} s"))
     Console().print(table)
+    if summary.get("pose_comparison"):
+        poses = Table(title="pose planned on the view vs on the catalog's sizes, same trials")
+        for col in ("policy", "n", "view success", "nominal success", "no view", "view better", "nominal better"):
+            poses.add_column(col, justify="left" if col == "policy" else "right")
+        for name, c in summary["pose_comparison"]["policies"].items():
+            poses.add_row(name, str(c["n_trials"]), f"{c['view_success_rate']:.2f}", f"{c['nominal_success_rate']:.2f}",
+                          str(c["no_view"]), str(c["view_better"]), str(c["nominal_better"]))
+        Console().print(poses)
     if summary["cups"] is not None:
         cups = Table(title="paper cups: deform rate mean +- std (crushed / trials)")
         names = list(summary["cups"]["policies"])
@@ -139,6 +147,10 @@ def execute(
                               "the upper reference; the rule's primitive without a candidate) or rule (the "
                               "width/thickness rule on the catalog sizes, nominal pose)."),
     primitive: str = typer.Option(None, help="Execute this primitive on every object (overrides --grasp)."),
+    compare_nominal: bool = typer.Option(False, "--compare-nominal", help="With --grasp view or learned, execute "
+                                         "every trial again at the pose planned on the catalog's sizes (same draw, "
+                                         "primitive and policy): summary.json's pose_comparison and the report "
+                                         "show view against nominal per policy and category."),
     dataset: Path = typer.Option(None, "--dataset", help="Collected dataset the fixed-angle and force-limit "
                                  "baselines are tuned on."),
     frames: int = typer.Option(6, "--frames", min=0, help="Objects whose trial 0 is rendered (stop and end of "
@@ -199,7 +211,7 @@ def execute(
 
         summary = run_execution(seen, trials, seed, policies, unseen=unseen or None, primitive=primitive,
                                 grasp=grasp, service=service, api_key=api_key, progress=tick, workers=workers,
-                                policy_factory=factory, chooser=chooser)
+                                policy_factory=factory, chooser=chooser, compare_nominal=compare_nominal)
         best = best_policy(summary)  # the frames show a soft-hand policy
         if planner:
             from graspprim.sim_collect.execute.planner_trial import add_planner_rows

@@ -36,17 +36,16 @@ from graspprim.sim_collect.execute.grasp_view import (
     VIEW_POSE_SOURCES,
     PrimitiveChooser,
     ViewGrasp,
-    choose_grasp,
-    true_width_m,
-    view_cloud,
+    trial_view,
 )
 from graspprim.sim_collect.execute.policies import Policy, TrialContext
 from graspprim.sim_collect.execute.summary import OUTCOMES, RATE_KEYS, policy_block, primitive_choice
 from graspprim.sim_collect.execute.trial_row import TrialResult, classify_outcome, no_view_trial
+from graspprim.sim_collect.execute.view_summary import pose_comparison, view_errors
 from graspprim.sim_collect.hand.config import MOTOR_ANGLE_MAX_DEG, HandConfig
 from graspprim.sim_collect.world.catalog import ObjectSpec
 from graspprim.sim_collect.world.env import GraspEnv, Randomization
-from graspprim.sim_collect.world.primitives import GraspPose, plan_grasp, section_outline
+from graspprim.sim_collect.world.primitives import GraspPose, plan_grasp
 
 __all__ = ["EXECUTION_TRIAL", "OUTCOMES", "RATE_KEYS", "TrialResult", "classify_outcome", "run_execution",
            "run_trial", "trial_draw", "trial_view"]
@@ -60,28 +59,6 @@ FrameHook = Callable[[GraspEnv, str], None]
 def trial_draw(seed: int, object_index: int, trial: int) -> Randomization:
     """The randomisation of trial ``trial`` of object ``object_index`` (the same for every policy)."""
     return Randomization.draw(np.random.default_rng(np.random.SeedSequence([seed, object_index, trial])))
-
-
-def trial_view(spec: ObjectSpec, draw: Randomization, seed: int, object_index: int, trial: int,
-               hand: HandConfig | None = None, service: str | None = None,
-               api_key: str | None = None, chooser: PrimitiveChooser | None = None) -> ViewGrasp:
-    """The grasp chosen from the depth view of trial ``trial`` of object ``object_index``.
-
-    Args:
-        spec: the object, placed with ``draw``'s pose error (the hand is invisible to the camera).
-        draw: the trial's randomisation.
-        seed, object_index, trial: seed the view's noise (``SeedSequence([seed, object_index, trial, 1])``).
-        hand: hand parameters (the candidates' width limit and primitive thresholds come from the service's or
-            the default hand).
-        service: base URL of a running service to ask ``POST /v1/grasp``; ``None``: in process.
-        api_key: the service's API key.
-        chooser: the learned primitive chooser, whose choice is recorded beside the rule's.
-    """
-    env = GraspEnv(spec, rule_primitive(spec, hand), hand=hand, randomization=draw)
-    rng = np.random.default_rng(np.random.SeedSequence([seed, object_index, trial, 1]))
-    outline, yaw = section_outline(spec), np.radians(draw.object_yaw_deg)  # the truth, for the width error only
-    return choose_grasp(view_cloud(env, rng), env.probe.object_position()[:2], service=service, api_key=api_key,
-                        chooser=chooser, width_of=lambda closing_yaw: true_width_m(outline, yaw, closing_yaw))
 
 
 def run_trial(spec: ObjectSpec, policy: Policy, draw: Randomization, primitive: str | None = None,
@@ -167,6 +144,7 @@ class _ObjectJob:
     service: str | None
     api_key: str | None
     chooser: PrimitiveChooser | None = None
+    compare_nominal: bool = False
 
     def run(self, k: int, spec: ObjectSpec, split: str, policies: Sequence[Policy],
             progress: Callable[[TrialResult], None] | None = None) -> list[TrialResult]:
@@ -188,12 +166,15 @@ class _ObjectJob:
                     other_pose = view.plan(view.primitive, self.hand) if learned else None
             for policy in policies:
                 if self.grasp in VIEW_POSE_SOURCES and pose is None and self.primitive is None:
-                    rows.append(no_view_trial(spec, policy, view, j, split, self.grasp, self.hand))
-                    if progress is not None:
-                        progress(rows[-1])
-                    continue
-                row = run_trial(spec, policy, draw, primitive=chosen, hand=self.hand, hold=self.hold, trial=j,
-                                split=split, view=view, grasp_source=source, pose=pose)
+                    row = no_view_trial(spec, policy, view, j, split, self.grasp, self.hand)
+                else:
+                    row = run_trial(spec, policy, draw, primitive=chosen, hand=self.hand, hold=self.hold, trial=j,
+                                    split=split, view=view, grasp_source=source, pose=pose)
+                if self.compare_nominal and self.grasp in VIEW_POSE_SOURCES and self.primitive is None:
+                    # the same trial at the catalog plan: what planning from the camera costs
+                    nominal = run_trial(spec, policy, draw, primitive=chosen, hand=self.hand, hold=self.hold,
+                                        trial=j, split=split, view=view, grasp_source="nominal")
+                    row = replace(row, nominal_outcome=nominal.outcome)
                 if source == "learned":  # the rule's choice on the same trial, for the comparison
                     other = row if view.primitive == chosen else run_trial(
                         spec, policy, draw, primitive=view.primitive, hand=self.hand, hold=self.hold, trial=j,
@@ -223,7 +204,7 @@ def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policie
                   service: str | None = None, api_key: str | None = None,
                   progress: Callable[[TrialResult], None] | None = None, workers: int = 1,
                   policy_factory: Callable[[], list[Policy]] | None = None,
-                  chooser: PrimitiveChooser | None = None) -> dict[str, Any]:
+                  chooser: PrimitiveChooser | None = None, compare_nominal: bool = False) -> dict[str, Any]:
     """Run every policy on the same trials and summarise.
 
     Args:
@@ -244,6 +225,8 @@ def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policie
         policy_factory: picklable zero-argument callable building the same policies in each worker process
             (needed with ``workers > 1``; ``policies`` then only name them).
         chooser: the primitive model of ``grasp="learned"`` (its choice is recorded with ``grasp="view"`` too).
+        compare_nominal: with ``grasp`` ``view`` or ``learned``, execute every trial again at the catalog plan
+            (``nominal_outcome``; the summary's ``pose_comparison``).
 
     Returns:
         ``{"config", "policies", "trials", "cups"}``: ``policies[name]`` has ``success_rate``, ``drop_rate``,
@@ -252,12 +235,17 @@ def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policie
         ``None`` without unseen objects); ``cups`` is the paper-cup block of
         :func:`~graspprim.sim_collect.execute.cup_experiment.cup_block` (``None`` without soft cups);
         with ``grasp="learned"`` also ``primitive_choice``
-        (:func:`~graspprim.sim_collect.execute.summary.primitive_choice`).
+        (:func:`~graspprim.sim_collect.execute.summary.primitive_choice`); with views, ``view_errors`` and, with
+        ``compare_nominal``, ``pose_comparison`` (:mod:`~graspprim.sim_collect.execute.view_summary`).
     """
     if trials < 1:
         raise ConfigError(f"trials must be >= 1, got {trials}")
     if grasp not in GRASP_SOURCES:
         raise ConfigError(f"grasp must be one of {list(GRASP_SOURCES)}, got {grasp!r}")
+    if compare_nominal and (grasp not in VIEW_POSE_SOURCES or primitive is not None):
+        raise ConfigError(f"compare_nominal compares the view's pose with the catalog's: it needs grasp in "
+                          f"{list(VIEW_POSE_SOURCES)} and no fixed primitive, got grasp {grasp!r}, primitive "
+                          f"{primitive!r}")
     if grasp == "learned" and chooser is None:
         raise ConfigError("grasp 'learned' needs a chooser (PrimitiveChooser.find(--models DIR))")
     if not policies:
@@ -269,7 +257,7 @@ def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policie
     if not entries:
         raise ConfigError("no objects to execute")
     job = _ObjectJob(trials=trials, seed=seed, primitive=primitive, grasp=grasp, hand=hand, hold=hold,
-                     service=service, api_key=api_key, chooser=chooser)
+                     service=service, api_key=api_key, chooser=chooser, compare_nominal=compare_nominal)
     per_entry: list[list[TrialResult]] = [[] for _ in entries]
     described = {p.name: p.describe() for p in policies}
     if workers <= 1:
@@ -295,10 +283,13 @@ def run_execution(objects: Sequence[ObjectSpec], trials: int, seed: int, policie
     config = {"seed": seed, "trials_per_object": trials, "hold": asdict(hold), "grasp": grasp,
               "primitive": primitive or grasp, "objects": [o.name for o in objects],
               "unseen_objects": [o.name for o in (unseen or [])], "policies": names,
-              "primitive_model": chooser.name if chooser else None}
+              "primitive_model": chooser.name if chooser else None, "compare_nominal": compare_nominal}
     trial_rows = [asdict(r) for r in rows]
     summary = {"config": config, "policies": summary_policies, "trials": trial_rows,
                "cups": cup_block(trial_rows, [spec for spec, _ in entries], names)}
     if grasp == "learned":
         summary["primitive_choice"] = primitive_choice(trial_rows, names)
+    summary["view_errors"] = view_errors(trial_rows)
+    if compare_nominal:
+        summary["pose_comparison"] = pose_comparison(trial_rows, names)
     return summary

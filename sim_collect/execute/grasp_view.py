@@ -30,14 +30,16 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from graspprim.sim_collect.collect.rule import rule_primitive
 from graspprim.sim_collect.errors import ConfigError
 from graspprim.sim_collect.hand.config import HandConfig
+from graspprim.sim_collect.world.catalog import ObjectSpec
 from graspprim.sim_collect.world.depth_camera import capture_point_cloud
-from graspprim.sim_collect.world.env import GraspEnv
-from graspprim.sim_collect.world.primitives import GraspPose, ObjectGeometry, plan_pose
+from graspprim.sim_collect.world.env import GraspEnv, Randomization
+from graspprim.sim_collect.world.primitives import GraspPose, ObjectGeometry, plan_pose, section_outline
 
-__all__ = ["GRASP_SOURCES", "VIEW_POSE_SOURCES", "PrimitiveChooser", "ViewGrasp", "choose_grasp", "true_width_m",
-           "view_cloud"]
+__all__ = ["GRASP_SOURCES", "VIEW_POSE_SOURCES", "PrimitiveChooser", "ViewGrasp", "choose_grasp", "trial_view",
+           "true_width_m", "view_cloud"]
 
 #: Where the executed grasp comes from: the depth view's executed candidate's primitive by the width/thickness rule at
 #: the pose planned on the perceived object (``view``); the same primitive at the pose planned on the catalog's
@@ -223,3 +225,25 @@ def choose_grasp(points: np.ndarray, object_xy: np.ndarray, service: str | None 
         width_error = float(best["width"]) - width_of(closing_yaw)
     return ViewGrasp(best["primitive"], int(len(points)), best, error, best.get("primitive_learned"), perceived,
                      width_error)
+
+
+def trial_view(spec: ObjectSpec, draw: Randomization, seed: int, object_index: int, trial: int,
+               hand: HandConfig | None = None, service: str | None = None,
+               api_key: str | None = None, chooser: PrimitiveChooser | None = None) -> ViewGrasp:
+    """The grasp chosen from the depth view of trial ``trial`` of object ``object_index``.
+
+    Args:
+        spec: the object, placed with ``draw``'s pose error (the hand is invisible to the camera).
+        draw: the trial's randomisation.
+        seed, object_index, trial: seed the view's noise (``SeedSequence([seed, object_index, trial, 1])``).
+        hand: hand parameters (the candidates' width limit and primitive thresholds come from the service's or
+            the default hand).
+        service: base URL of a running service to ask ``POST /v1/grasp``; ``None``: in process.
+        api_key: the service's API key.
+        chooser: the learned primitive chooser, whose choice is recorded beside the rule's.
+    """
+    env = GraspEnv(spec, rule_primitive(spec, hand), hand=hand, randomization=draw)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, object_index, trial, 1]))
+    outline, yaw = section_outline(spec), np.radians(draw.object_yaw_deg)  # the truth, for the width error only
+    return choose_grasp(view_cloud(env, rng), env.probe.object_position()[:2], service=service, api_key=api_key,
+                        chooser=chooser, width_of=lambda closing_yaw: true_width_m(outline, yaw, closing_yaw))

@@ -121,6 +121,36 @@ def _choice_html(choice: dict | None, model: str | None) -> str:
                        "learned success"], differ) if differ else ""))
 
 
+def _views_html(summary: dict) -> str:
+    """The view-planned against the catalog-planned pose (``--compare-nominal``) and the view's errors per category."""
+    out = ""
+    comparison = summary.get("pose_comparison")
+    if comparison:
+        rows = [[escape(name), str(c["n_trials"]), _pct(c["view_success_rate"]), _pct(c["nominal_success_rate"]),
+                 str(c["no_view"]), str(c["view_better"]), str(c["nominal_better"])]
+                for name, c in comparison["policies"].items()]
+        cats = [[escape(name), escape(r["category"]), str(r["n_trials"]), _pct(r["view_success_rate"]),
+                 _pct(r["nominal_success_rate"]), str(r["no_view"])]
+                for name, c in comparison["policies"].items() for r in c["per_category"]]
+        out += ("<h2>Pose from the view vs from the catalog</h2><p>Every trial executed at the pose planned on the "
+                "depth view's perceived object (<code>--grasp view</code>; <em>no view</em>: the view gave no object "
+                "and the hand did not try) and again, same draw, primitive and policy, at the pose planned on the "
+                "catalog's sizes (the upper reference).</p>"
+                + _table(["policy", "n", "view success", "nominal success", "no view", "view better",
+                          "nominal better"], rows)
+                + _table(["policy", "category", "n", "view success", "nominal success", "no view"], cats))
+    errors = summary.get("view_errors")
+    if errors:
+        rows = [[escape(r["category"]), str(r["n_views"]), str(r["n_no_view"]),
+                 _num(r["mean_centre_error_mm"], "{:.1f} mm"), _num(r["mean_width_error_mm"], "{:+.1f} mm"),
+                 _num(r["mean_abs_width_error_mm"], "{:.1f} mm")] for r in errors]
+        out += ("<h2>The view's errors per category</h2><p>The executed candidate against the true object: its "
+                "centre's horizontal distance from the object's, and its width minus the catalog object's extent "
+                "along the closing direction.</p>"
+                + _table(["category", "views", "no object", "centre error", "width error", "|width error|"], rows))
+    return out
+
+
 def _cups_html(cups: dict | None, chart: str | None) -> str:
     if cups is None:
         return ""
@@ -172,6 +202,7 @@ drop was not. "view = rule": the depth view's primitive equals the width/thickne
 <img src="{escape(chart)}" alt="outcome rates per policy">
 {_methods_html(summary)}
 {_choice_html(summary.get("primitive_choice"), cfg.get("primitive_model"))}
+{_views_html(summary)}
 {_cups_html(summary['cups'], cup_chart)}
 <h2>Per object (success / slip / drop / crush) [executed primitive]</h2>{_table(obj_head, obj_rows)}
 {_frames_html(frames)}

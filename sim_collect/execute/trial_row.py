@@ -51,6 +51,8 @@ class TrialResult:
             the same trial by the same policy (``outcome`` itself when the two choices agree), else ``None``.
         view_width_error_m: the candidate's width minus the true object's extent along its closing direction (m).
         view_reason: why the view gave no candidate, else ``None``.
+        nominal_outcome: with ``compare_nominal``, the outcome of the same trial (draw, primitive, policy) at the
+            pose planned on the catalog's geometry (the rule's primitive where the view gave none), else ``None``.
         palm_pos_world: (3,) the executed pre-grasp palm position (m), ``None`` when not attempted.
         yaw_rad: the executed wrist yaw (rad), ``None`` when not attempted.
     """
@@ -84,6 +86,7 @@ class TrialResult:
     view_primitive_outcome: str | None = None
     view_width_error_m: float | None = None
     view_reason: str | None = None
+    nominal_outcome: str | None = None
     palm_pos_world: list[float] | None = None
     yaw_rad: float | None = None
 

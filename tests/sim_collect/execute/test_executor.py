@@ -78,7 +78,7 @@ def test_never_crushes_a_fragile_object(full_run):
 
 
 def test_summary_keys(full_run):
-    assert set(full_run) == {"config", "policies", "trials", "cups"}
+    assert set(full_run) == {"config", "policies", "trials", "cups", "view_errors"}
     assert full_run["cups"] is None  # no soft cup in this run
     assert list(full_run["policies"]) == ["oracle", "never", "first-contact", "fixed-angle", "model:dt"]
     for p in full_run["policies"].values():

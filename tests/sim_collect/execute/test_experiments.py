@@ -120,7 +120,7 @@ def test_cli_cup_experiment_report(tmp_path):
                                       "--policy", "never", "--frames", "2", "--out", str(tmp_path), "--json"])
     assert result.exit_code == 0, result.output
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert set(summary) == {"config", "policies", "trials", "cups", "frames"}
+    assert set(summary) == {"config", "policies", "trials", "cups", "view_errors", "frames"}
     assert summary["config"]["experiment"] == "cups"
     assert summary["config"]["objects"] == ["paper_cup_100"] and summary["config"]["unseen_objects"] == ["paper_cup_75"]
     for p in summary["policies"].values():

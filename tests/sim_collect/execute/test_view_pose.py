@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from graspprim.sim_collect.errors import ConfigError
-from graspprim.sim_collect.execute import executor
+from graspprim.sim_collect.execute import executor, grasp_view
 from graspprim.sim_collect.execute.executor import run_execution, trial_draw, trial_view
 from graspprim.sim_collect.execute.policies import FirstContactPolicy
 from graspprim.sim_collect.world.catalog import find_object, load_catalog
@@ -71,7 +71,8 @@ def test_wrong_catalog_sizes_give_the_same_view_pose(catalog, monkeypatch):
     wrong = _scaled(spec, 1.3)
     real_env = GraspEnv
     # The world holds the real object whatever the catalog says; everything else is handed the wrong entry.
-    monkeypatch.setattr(executor, "GraspEnv", lambda _spec, *a, **k: real_env(spec, *a, **k))
+    for module in (executor, grasp_view):  # the trial's view and its execution
+        monkeypatch.setattr(module, "GraspEnv", lambda _spec, *a, **k: real_env(spec, *a, **k))
 
     def poses(entry, grasp):
         rows = run_execution([entry], 1, 3, [FirstContactPolicy()], grasp=grasp)["trials"]
@@ -142,3 +143,23 @@ def test_an_env_refuses_a_pose_of_another_primitive(catalog):
     env = GraspEnv(spec, "wrapping", randomization=trial_draw(0, 0, 0))
     with pytest.raises(ConfigError, match="primitive 'palm'"):
         env.aim(plan_grasp(spec, "palm"))
+
+
+def test_compare_nominal_executes_every_trial_at_both_poses(catalog):
+    """Same trials at the view's and the catalog's pose; a no-view trial is still tried at the catalog's."""
+    objects = [find_object(catalog, n) for n in ("tissue_box", "toothpick")]
+    summary = run_execution(objects, 1, 0, [FirstContactPolicy()], grasp="view", compare_nominal=True)
+    rows = {t["object"]: t for t in summary["trials"]}
+    assert rows["toothpick"]["outcome"] == "no_view" and rows["toothpick"]["nominal_outcome"] in ("success", "drop",
+                                                                                                   "slip", "crush")
+    alone = run_execution(objects[:1], 1, 0, [FirstContactPolicy()], grasp="nominal")["trials"][0]
+    assert rows["tissue_box"]["nominal_outcome"] == alone["outcome"]  # the nominal run's own trial
+    block = summary["pose_comparison"]["policies"]["first-contact"]
+    assert block["n_trials"] == 2 and block["no_view"] == 1 and block["seen"]["n_trials"] == 2
+    assert [r["category"] for r in block["per_category"]] == [o.category for o in objects]
+    errors = {r["category"]: r for r in summary["view_errors"]}
+    assert errors["slender"]["n_no_view"] == 1 and errors["slender"]["mean_centre_error_mm"] is None
+    assert errors[objects[0].category]["mean_centre_error_mm"] < 5.0
+    assert abs(errors[objects[0].category]["mean_width_error_mm"]) < 6.0
+    with pytest.raises(ConfigError, match="compare_nominal"):
+        run_execution(objects, 1, 0, [FirstContactPolicy()], grasp="rule", compare_nominal=True)
