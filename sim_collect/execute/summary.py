@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["OUTCOMES", "RATE_KEYS", "best_per_category", "category_table", "policy_block", "primitive_choice",
-           "rates"]
+__all__ = ["OUTCOMES", "RATE_KEYS", "best_per_category", "category_table", "paired_by_policy", "policy_block",
+           "primitive_choice", "rates"]
 
 #: Outcome names of a trial: ``no_view`` is a trial the hand did not attempt because its depth view gave no
 #: grasp (``--grasp view``: the nominal pose is not put in its place).
@@ -118,6 +118,13 @@ def _choice_rates(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "rule_better": sum(a and not b for a, b in zip(rule_ok, learned_ok, strict=True))}
 
 
+def paired_by_policy(trials: list[dict[str, Any]], key: str, policies: list[str]) -> dict[str, list[dict]]:
+    """Policy -> its trial rows that carry ``key`` (a second execution's outcome), for the policies that have any."""
+    paired = [t for t in trials if t.get(key) is not None]
+    by_policy = {name: [t for t in paired if t["policy"] == name] for name in policies}
+    return {name: rows for name, rows in by_policy.items() if rows}
+
+
 def primitive_choice(trials: list[dict[str, Any]], policies: list[str]) -> dict[str, Any] | None:
     """Rule versus learned primitive choice on the same trials, per policy (a ``grasp="learned"`` run).
 
@@ -138,14 +145,11 @@ def primitive_choice(trials: list[dict[str, Any]], policies: list[str]) -> dict[
         ``learned_better`` / ``rule_better`` (trials only that choice held) and ``per_object`` rows with the same
         keys plus ``object``, ``split``, ``rule_primitives`` and ``learned_primitives`` (choice -> trials).
     """
-    paired = [t for t in trials if t.get("view_primitive_outcome") is not None]
-    if not paired:
+    by_policy = paired_by_policy(trials, "view_primitive_outcome", policies)
+    if not by_policy:
         return None
     out = {}
-    for name in policies:
-        rows = [t for t in paired if t["policy"] == name]
-        if not rows:
-            continue
+    for name, rows in by_policy.items():
         per_object = []
         for obj, split in dict.fromkeys((t["object"], t["split"]) for t in rows):
             sub = [t for t in rows if t["object"] == obj and t["split"] == split]

@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from graspprim.sim_collect.execute.summary import paired_by_policy
+
 __all__ = ["pose_comparison", "view_errors"]
 
 
@@ -34,14 +36,11 @@ def pose_comparison(trials: list[dict[str, Any]], policies: list[str]) -> dict[s
         ``view_better`` / ``nominal_better`` (trials only that pose held), ``seen`` / ``unseen`` blocks (``None``
         when the run had no such trials) and ``per_category`` rows with the same keys plus ``category``.
     """
-    paired = [t for t in trials if t.get("nominal_outcome") is not None]
-    if not paired:
+    by_policy = paired_by_policy(trials, "nominal_outcome", policies)
+    if not by_policy:
         return None
     out = {}
-    for name in policies:
-        rows = [t for t in paired if t["policy"] == name]
-        if not rows:
-            continue
+    for name, rows in by_policy.items():
         splits = {s: [t for t in rows if t["split"] == s] for s in ("seen", "unseen")}
         out[name] = {**_pose_rates(rows), **{s: _pose_rates(r) if r else None for s, r in splits.items()},
                      "per_category": [{"category": c, **_pose_rates([t for t in rows if t["category"] == c])}

@@ -255,12 +255,12 @@ def plan_pose(geometry: ObjectGeometry, primitive: str, hand: HandConfig | None 
     extents = geometry.extents_m
     ex, ey, ez = (float(v) for v in extents)
     closing = 1 if ey <= ex else 0  # the box axis the fingers close along: across the narrower side
-    if ey <= ex < ROUND_SECTION_RATIO * ey:
-        # A round or square section closes alike across either axis, and a view's box of it (x its longer side) has
-        # any yaw: take the axis that turns the wrist nearest the catalog plan's (wrap from -x, pinch across y),
-        # which is the catalog geometry's own choice at yaw 0.
-        closing = min((1, 0), key=lambda c: abs(_in_yaw_range(geometry.yaw_rad + _yaw_offset(primitive, c)
-                                                              - _yaw_offset(primitive, 1))[0]))
+    box_yaw, outline_xy = geometry.yaw_rad, geometry.outline_xy_m
+    if ey <= ex < ROUND_SECTION_RATIO * ey and box_yaw != 0.0:
+        # A round (or square) section has no yaw of its own -- a view's box of a cup turns with the noise -- so the
+        # hand takes the catalog plan's approach (wrap from -x, pinch across y), the outline turned into the world.
+        cos, sin = math.cos(box_yaw), math.sin(box_yaw)
+        box_yaw, outline_xy = 0.0, outline_xy @ np.array([[cos, sin], [-sin, cos]])
     base, table = geometry.base_z_m, geometry.table_z_m
     top = base + ez
     centre_z = base + ez / 2
@@ -269,8 +269,8 @@ def plan_pose(geometry: ObjectGeometry, primitive: str, hand: HandConfig | None 
     if primitive == "wrapping":
         # Close along the closing axis, approaching along the other one.
         along = 1 - closing
-        outline = geometry.outline_xy_m if along == 0 else geometry.outline_xy_m[:, ::-1]
-        yaw, flipped = _in_yaw_range(geometry.yaw_rad + _yaw_offset(primitive, closing))
+        outline = outline_xy if along == 0 else outline_xy[:, ::-1]
+        yaw, flipped = _in_yaw_range(box_yaw + _yaw_offset(primitive, closing))
         gap = wrap_gap(-outline if flipped else outline, hand, margin=WRAP_MARGIN + geometry.clearance_m)
         low = table + hand.finger_width / 2 + 0.004
         z = min(max(centre_z, low), max(top - 0.01, low))
@@ -278,7 +278,7 @@ def plan_pose(geometry: ObjectGeometry, primitive: str, hand: HandConfig | None 
         return GraspPose.at(primitive, centre - approach * (float(extents[along]) / 2 + gap) + np.array([0.0, 0.0, z]),
                             yaw)
     # Top approach: hand x (closing) along the closing axis.
-    yaw, _ = _in_yaw_range(geometry.yaw_rad + _yaw_offset(primitive, closing))
+    yaw, _ = _in_yaw_range(box_yaw + _yaw_offset(primitive, closing))
     if primitive == "fingertip":
         z = max(centre_z + length - TIP_PAD_OFFSET, table + length + TIP_SWEEP_CLEARANCE)
     else:

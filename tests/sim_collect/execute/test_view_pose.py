@@ -125,6 +125,16 @@ def test_the_planner_is_the_same_for_a_box_turned_half_a_turn(catalog):
         assert -math.pi / 4 < a.yaw_rad <= 3 * math.pi / 4
 
 
+def test_a_round_section_is_grasped_alike_whatever_its_box_yaw(catalog):
+    """A cup's view box turns with the noise; the hand still wraps it from -x and pinches it across y."""
+    cup = ObjectGeometry.nominal(find_object(catalog, "paper_cup_70"))
+    for yaw in (0.3, -0.7, 1.2):
+        turned = dataclasses.replace(cup, yaw_rad=yaw)
+        for primitive in ("fingertip", "palm", "wrapping"):
+            a, b = plan_pose(cup, primitive), plan_pose(turned, primitive)
+            assert np.allclose(a.palm_pos_world, b.palm_pos_world, atol=1e-4) and a.yaw_rad == b.yaw_rad
+
+
 def test_the_nominal_geometry_plans_what_plan_grasp_plans(catalog):
     for spec in catalog[:8]:
         for primitive in ("fingertip", "palm", "wrapping"):
