@@ -16,7 +16,7 @@ from graspprim.sim_collect.execute.cup_experiment import plot_cup_deform
 __all__ = ["write_report"]
 
 _COLOURS = (("success_rate", "#2ca02c"), ("slip_rate", "#ff7f0e"), ("drop_rate", "#7f7f7f"),
-            ("crush_rate", "#d62728"))
+            ("crush_rate", "#d62728"), ("no_view_rate", "#9ecae1"))
 
 
 def _bar_chart(summary: dict, path: Path) -> None:
@@ -30,8 +30,8 @@ def _bar_chart(summary: dict, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(max(4.0, 1.3 * len(names) + 1.5), 3.6))
     bottom = [0.0] * len(names)
     for key, colour in _COLOURS:
-        values = [summary["policies"][n][key] or 0.0 for n in names]  # None: a planner that applied nowhere
-        ax.bar(names, values, bottom=bottom, color=colour, label=key.removesuffix("_rate"))
+        values = [summary["policies"][n].get(key) or 0.0 for n in names]  # None: a planner that applied nowhere
+        ax.bar(names, values, bottom=bottom, color=colour, label=key.removesuffix("_rate").replace("_", " "))
         bottom = [b + v for b, v in zip(bottom, values, strict=True)]
     ax.set_ylim(0, 1)
     ax.set_ylabel("share of trials")
@@ -94,7 +94,7 @@ def _policy_rows(summary: dict) -> list[list[str]]:
     rows = []
     for name, p in summary["policies"].items():
         unseen = p["unseen"]["success_rate"] if p["unseen"] else None
-        rows.append([escape(name), str(p["n_trials"]), *(_pct(p[k]) for k, _ in _COLOURS),
+        rows.append([escape(name), str(p["n_trials"]), *(_pct(p.get(k)) for k, _ in _COLOURS),
                      _num(p.get("mean_stop_angle_deg"), "{:.1f}&deg;"), _num(p.get("mean_time_to_grasp_s"), "{:.2f} s"),
                      _pct(p["seen"]["success_rate"]), _pct(unseen), _pct(p.get("view_rule_agreement"))])
     return rows
@@ -181,7 +181,7 @@ def _frames_html(frames: list[dict]) -> str:
 
 def _html(summary: dict, path: Path, chart: str, cup_chart: str | None, frames: list[dict]) -> None:
     cfg = summary["config"]
-    head = ["policy", "n", "success", "slip", "drop", "crush", "stop angle", "time to grasp", "seen success",
+    head = ["policy", "n", "success", "slip", "drop", "crush", "no view", "stop angle", "time to grasp", "seen success",
             "unseen success", "view = rule"]
     objects = [r for r in next(iter(summary["policies"].values()))["per_object"]]
     obj_head = ["policy"] + [f"{r['object']}{' (unseen)' if r['split'] == 'unseen' else ''} [{r['primitive']}]"
