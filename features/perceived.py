@@ -10,6 +10,11 @@ A single view sees the object's near side; the outline is completed by mirroring
 centre (the box is the seen points' minimum-area rectangle, so a box, a cylinder or a cup seen from above and in
 front comes out whole).
 
+A single view of a ball or a fruit sees its front upper cap only, and the box of those points sits 7-9 mm toward
+the camera; where a sphere fits the seen points (RMS under :data:`SPHERE_MAX_REL_RMS` of its radius, its centre a
+radius above the table, its radius a plausible half-width of the box), the object is that sphere: its centre, and a
+circular outline of its radius (0.5 mm from the true centre on the apple and the tennis ball, 2.8 mm on the lemon).
+
 A thin flat object standing on edge in a stand (a phone, a card) floats above the table in the view, since the
 camera does not see the stand: its bottom is the lowest seen point when that is more than :data:`STAND_GAP_M`
 above the plane and the box is flat (thinner than :data:`STAND_MAX_THICKNESS_M`, more than twice as tall and
@@ -25,7 +30,7 @@ import numpy as np
 
 from graspprim.features.selection import SelectionResult
 
-__all__ = ["STAND_GAP_M", "STAND_MAX_THICKNESS_M", "PerceivedObject", "perceive_object"]
+__all__ = ["SPHERE_MAX_REL_RMS", "STAND_GAP_M", "STAND_MAX_THICKNESS_M", "PerceivedObject", "perceive_object"]
 
 #: Lowest seen point above the plane beyond which a flat object stands on something the camera does not see
 #: (m): objects on the table show their lowest points 5-7 mm up (the segmentation drops 5 mm above the plane).
@@ -33,6 +38,11 @@ STAND_GAP_M = 0.008
 #: Seen thickness below which an upright flat box may stand on edge (m): the stands hold boxes under 40 mm, and
 #: the view adds 1-4 mm of depth noise to a face seen edge-on.
 STAND_MAX_THICKNESS_M = 0.044
+#: A sphere fit is taken when its RMS residual is below this share of its radius: 2.5-3 % on the apple and the
+#: tennis ball, 5 % on the lemon (an ellipsoid), 12-16 % on cups, cylinders and boxes, whose planes a huge sphere
+#: can also fit well but never with its centre a radius above the table.
+SPHERE_MAX_REL_RMS = 0.05
+_OUTLINE_ANGLES = np.linspace(0.0, 2.0 * np.pi, 72, endpoint=False)
 
 
 @dataclass(frozen=True)
@@ -47,6 +57,7 @@ class PerceivedObject:
         table_z_m: the supporting plane's height (0 when no plane was found).
         on_stand: the object stands on edge on something the camera does not see.
         outline_xy_m: (K, 2) vertices of the convex section outline in the box frame about its centre.
+        shape: ``box`` (the seen points' box) or ``sphere`` (a sphere fitted to them gives centre and outline).
         candidate_rank: the executed candidate's index in the ranked candidates (0 = best).
         primitive: its primitive by the width/thickness rule.
         closing_axis: its closing axis (0 x, 1 y).
@@ -70,6 +81,7 @@ class PerceivedObject:
     width_m: float
     thickness_m: float
     n_points: int
+    shape: str = "box"
 
     def to_json_dict(self) -> dict[str, Any]:
         """JSON-ready values (``POST /v1/grasp``'s ``object``), read back by the planner's geometry."""
@@ -80,7 +92,7 @@ class PerceivedObject:
                 "candidate_rank": int(self.candidate_rank), "primitive": self.primitive,
                 "closing_axis": int(self.closing_axis), "slice_height_m": float(self.slice_height_m),
                 "width_m": float(self.width_m), "thickness_m": float(self.thickness_m),
-                "n_points": int(self.n_points)}
+                "n_points": int(self.n_points), "shape": self.shape}
 
 
 def _outline(points_box_xy: np.ndarray) -> np.ndarray:
@@ -93,6 +105,21 @@ def _outline(points_box_xy: np.ndarray) -> np.ndarray:
     except (QhullError, ValueError):  # all on a line: its two ends
         ends = both[np.argsort(both @ np.array([1.0, 1e-3]))]
         return ends[[0, -1]]
+
+
+def _sphere(points_world: np.ndarray, table_z: float, box_xy_extents: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """Centre (3,) and radius (m) of a sphere resting on the table that fits the points (N, 3), else ``None``."""
+    design = np.column_stack([2.0 * points_world, np.ones(len(points_world))])
+    solution, *_ = np.linalg.lstsq(design, (points_world**2).sum(axis=1), rcond=None)
+    centre = solution[:3]
+    radius_sq = solution[3] + centre @ centre
+    if radius_sq <= 0:
+        return None
+    radius = float(np.sqrt(radius_sq))
+    rms = float(np.sqrt(np.mean((np.linalg.norm(points_world - centre, axis=1) - radius) ** 2)))
+    rests = abs(centre[2] - table_z - radius) < 0.25 * radius  # a ball lies on the table, its centre a radius up
+    plausible = 0.3 * box_xy_extents.max() <= radius <= 0.75 * box_xy_extents.max()
+    return (centre, radius) if rms < SPHERE_MAX_REL_RMS * radius and rests and plausible else None
 
 
 def perceive_object(result: SelectionResult) -> PerceivedObject | None:
@@ -114,12 +141,18 @@ def perceive_object(result: SelectionResult) -> PerceivedObject | None:
     flat = y_len < STAND_MAX_THICKNESS_M and top - lowest > 2 * y_len and x_len > 2 * y_len
     on_stand = bool(seg.plane is not None and flat and lowest - table > STAND_GAP_M)
     base = lowest if on_stand else min(table, lowest)
-    box_xy = frame.points_object_from_world(seg.points_object)[:, :2]
     axis_x = frame.R_object_to_world[:, 0]
+    centre_xy, outline, shape = np.asarray(frame.center_world[:2], dtype=float), None, "box"
+    sphere = None if on_stand or seg.plane is None else _sphere(seg.points_object, table, frame.extents[:2])
+    if sphere is not None:
+        centre_xy, shape = sphere[0][:2], "sphere"
+        x_len = y_len = 2.0 * sphere[1]
+        outline = sphere[1] * np.column_stack([np.cos(_OUTLINE_ANGLES), np.sin(_OUTLINE_ANGLES)])
+    else:
+        outline = _outline(frame.points_object_from_world(seg.points_object)[:, :2])
     return PerceivedObject(
-        center_xy_world=np.asarray(frame.center_world[:2], dtype=float),
-        yaw_rad=float(np.arctan2(axis_x[1], axis_x[0])),
+        center_xy_world=centre_xy, yaw_rad=float(np.arctan2(axis_x[1], axis_x[0])),
         extents_m=np.array([x_len, y_len, top - base]), base_z_m=base, table_z_m=table, on_stand=on_stand,
-        outline_xy_m=_outline(box_xy), candidate_rank=rank, primitive=chosen.primitive,
+        outline_xy_m=outline, candidate_rank=rank, primitive=chosen.primitive,
         closing_axis=int(chosen.closing_axis), slice_height_m=float(chosen.height), width_m=float(chosen.width),
-        thickness_m=float(chosen.thickness), n_points=int(len(seg.points_object)))
+        thickness_m=float(chosen.thickness), n_points=int(len(seg.points_object)), shape=shape)

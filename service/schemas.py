@@ -177,6 +177,8 @@ class PerceivedObjectModel(BaseModel):
     width_m: float = Field(description="That candidate's width along its closing axis.")
     thickness_m: float = Field(description="That candidate's thickness along the approach.")
     n_points: int = Field(description="Points of the segmented object.")
+    shape: str = Field("box", description="`box` (the seen points' box) or `sphere` (a sphere resting on the table "
+                                          "fits the seen points: its centre and a circular outline).")
 
 
 class GraspResponse(BaseModel):

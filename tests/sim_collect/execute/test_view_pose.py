@@ -44,6 +44,19 @@ def test_the_view_perceives_the_placed_object(catalog):
     assert abs(seen["table_z_m"]) < 0.001
 
 
+def test_a_ball_is_seen_whole_by_its_sphere(catalog):
+    """One view sees the apple's front cap; the sphere through it puts the centre within 2 mm (the box: ~8 mm)."""
+    spec = find_object(catalog, "apple")
+    draw = trial_draw(0, 0, 0)
+    seen = trial_view(spec, draw, 0, 0, 0).perceived
+    env = GraspEnv(spec, "wrapping", randomization=draw)
+    mujoco.mj_forward(env.model, env.data)
+    assert seen["shape"] == "sphere"
+    assert np.hypot(*(np.asarray(seen["center_xy_world"]) - env.probe.object_position()[:2])) < 0.002
+    assert np.allclose(seen["extents_m"][:2], 2 * spec.size["radius"], atol=0.004)
+    assert trial_view(find_object(catalog, "tissue_box"), draw, 0, 0, 0).perceived["shape"] == "box"
+
+
 def test_a_flat_object_on_a_stand_is_seen_standing_on_it(catalog):
     """The camera does not see the stand: the phone's bottom is its lowest seen point, 61 mm up."""
     from graspprim.sim_collect.hand.config import HandConfig
