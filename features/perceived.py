@@ -13,7 +13,7 @@ front comes out whole).
 A single view of a ball or a fruit sees its front upper cap only, and the box of those points sits 7-9 mm toward
 the camera; where a sphere fits the seen points (RMS under :data:`SPHERE_MAX_REL_RMS` of its radius, its centre a
 radius above the table, its radius a plausible half-width of the box), the object is that sphere: its centre, and a
-circular outline of its radius (0.5 mm from the true centre on the apple and the tennis ball, 2.8 mm on the lemon).
+circular outline of its radius (0.5 mm from the true centre on the apple and the tennis ball).
 
 A thin flat object standing on edge in a stand (a phone, a card) floats above the table in the view, since the
 camera does not see the stand: its bottom is the lowest seen point when that is more than :data:`STAND_GAP_M`
@@ -39,9 +39,10 @@ STAND_GAP_M = 0.008
 #: the view adds 1-4 mm of depth noise to a face seen edge-on.
 STAND_MAX_THICKNESS_M = 0.044
 #: A sphere fit is taken when its RMS residual is below this share of its radius: 2.5-3 % on the apple and the
-#: tennis ball, 5 % on the lemon (an ellipsoid), 12-16 % on cups, cylinders and boxes, whose planes a huge sphere
-#: can also fit well but never with its centre a radius above the table.
-SPHERE_MAX_REL_RMS = 0.05
+#: tennis ball; 4.9 % on the lemon, an ellipsoid whose 70 mm length the sphere's circle would shorten (the oracle
+#: dropped it twice from that wrap); 12-16 % on cups, cylinders and boxes, whose planes a huge sphere can also fit
+#: well but never with its centre a radius above the table.
+SPHERE_MAX_REL_RMS = 0.04
 _OUTLINE_ANGLES = np.linspace(0.0, 2.0 * np.pi, 72, endpoint=False)
 
 

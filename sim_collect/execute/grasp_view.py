@@ -109,7 +109,8 @@ class ViewGrasp:
         n_points: points in the view.
         candidate: the executed candidate (the perceived object's ``candidate_rank``) as ``/v1/grasp`` returns it
             (``position`` in m, world frame; ``width`` and ``thickness`` in m; ``score``, ...), ``None`` without one.
-        centre_error_m: horizontal distance of the candidate's position from the true object centre (m).
+        centre_error_m: horizontal distance of the perceived object's centre (where the hand is placed from; the
+            candidate's position for a box) from the true object centre (m).
         learned_primitive: the primitive model's choice for that candidate (``primitive_learned``; its
             probabilities are the candidate's ``primitive_learned_proba``), ``None`` without a chooser.
         perceived: the perceived object (``/v1/grasp``'s ``object``), ``None`` without a candidate.
@@ -218,7 +219,7 @@ def choose_grasp(points: np.ndarray, object_xy: np.ndarray, service: str | None 
         return ViewGrasp(None, int(len(points)), None, None,
                          reason=answer.get("reason") or "the view gave no feasible grasp candidate")
     best = candidates[perceived["candidate_rank"]]  # the candidate the hand executes (closing across the box)
-    error = float(np.hypot(*(np.asarray(best["position"][:2]) - np.asarray(object_xy)[:2])))
+    error = float(np.hypot(*(np.asarray(perceived["center_xy_world"]) - np.asarray(object_xy)[:2])))
     width_error = None
     if width_of is not None and best.get("width") is not None:
         closing_yaw = perceived["yaw_rad"] + (np.pi / 2 if perceived["closing_axis"] == 1 else 0.0)

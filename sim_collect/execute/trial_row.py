@@ -33,7 +33,7 @@ class TrialResult:
         view_matches_rule: ``view_primitive == rule_primitive`` (``None`` without a view primitive).
         view_points: points in the depth view (0 without a view).
         view_candidate: the view's best candidate as ``/v1/grasp`` returns it (m), or ``None``.
-        view_centre_error_m: its horizontal distance from the true object centre (m), or ``None``.
+        view_centre_error_m: the perceived object's centre's horizontal distance from the true one (m), or ``None``.
         outcome: ``success``, ``drop``, ``slip`` or ``crush`` (:func:`classify_outcome`), or ``no_view``: the
             view gave no candidate and the pose was to come from it, so the hand did not try.
         stopped_by_policy: False when closing reached 180 deg without a stop.

@@ -57,7 +57,7 @@ def view_errors(trials: list[dict[str, Any]]) -> list[dict[str, Any]] | None:
 
     Returns:
         One row per category (``None`` when no trial took a view): ``n_views``, ``n_no_view`` (views with no
-        object), ``mean_centre_error_mm`` (horizontal distance of the candidate from the object's centre),
+        object), ``mean_centre_error_mm`` (the perceived object's centre from the true one, horizontally),
         ``mean_width_error_mm`` (candidate width minus the catalog object's extent along the closing direction:
         negative where the view loses the silhouette's edges) and ``mean_abs_width_error_mm``.
     """
