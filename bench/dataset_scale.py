@@ -12,8 +12,9 @@ info``, ``load_frames`` + ``groups_view`` and ``graspprim train --model dt`` on 
 * ``info_s`` / ``info_rss_mb``, ``groups_view_s`` / ``groups_rss_mb`` (``load_frames(root,
   columns=FRAME_INPUTS, categorical=True)`` + ``groups_view``, the column-pruned read ``train`` makes; ``groups`` is the
   paper-style group count), ``full_read_s`` / ``full_read_rss_mb`` (``load_frames`` of every column, the
-  privileged ground truth included), ``train_dt_s`` / ``train_dt_rss_mb``: reading the dataset back
-  (``--no-read`` skips them).
+  privileged ground truth included), ``train_dt_s`` / ``train_dt_rss_mb``, ``train_hgb_s`` / ``train_hgb_rss_mb``
+  and ``report_s`` / ``report_rss_mb`` (``graspprim report --models dt --inputs paper --folds 10``): reading the
+  dataset back (``--no-read`` skips them).
 
 ``--writer FILE`` measures another ``DatasetWriter`` (e.g. the previous revision's) for a side-by-side baseline.
 ``--keep DIR`` writes each dataset to ``DIR/ds_<N>`` and keeps it, with the writer's row in ``DIR/ds_<N>.json``;
@@ -50,18 +51,8 @@ if sys.argv[5]:  # a baseline writer module (e.g. the previous revision's), load
     sys.modules["baseline_writer"] = module
     spec.loader.exec_module(module)
     DatasetWriter = module.DatasetWriter
-from graspprim.dataset.schema import EPISODE_FEATURES
-from graspprim.dataset.synthetic import synthetic_episode as _synthetic
-
-
-def synthetic_episode(i, n_frames):
-    # Features the synthetic maker does not fill yet get a deterministic ramp of their declared dtype and shape.
-    rec = _synthetic(i, n_frames=n_frames)
-    for name, spec in EPISODE_FEATURES.items():
-        if name not in rec.frames:
-            ramp = np.linspace(0.0, 1.0, n_frames * spec["shape"][0]).reshape(n_frames, spec["shape"][0])
-            rec.frames[name] = ramp.astype(spec["dtype"])
-    return rec
+sys.path.insert(0, sys.argv[7])  # this folder, bench/
+from synthetic_episodes import full_synthetic_episode as synthetic_episode
 
 
 root, n, frames, every = Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
@@ -141,10 +132,14 @@ def _read_back(root: Path, tmp: Path) -> dict:
     _, full_s, full_rss = _measured([sys.executable, "-c", _FULL, str(root)])
     _, train_s, train_rss = _measured([*cli, "train", str(root), "--model", "dt", "--out", str(tmp / "dt"),
                                        "--cv-folds", "0"])
+    _, hgb_s, hgb_rss = _measured([*cli, "train", str(root), "--model", "hgb", "--out", str(tmp / "hgb"),
+                                   "--cv-folds", "0"])
+    _, report_s, report_rss = _measured([*cli, "report", str(root), "--out", str(tmp / "report"), "--models", "dt",
+                                         "--inputs", "paper", "--folds", "10"])
     return {"info_s": info_s, "info_rss_mb": info_rss, "groups_view_s": groups_s, "groups_rss_mb": groups_rss,
             "groups": json.loads(out.strip().splitlines()[-1])["groups"], "full_read_s": full_s,
-            "full_read_rss_mb": full_rss, "train_dt_s": train_s,
-            "train_dt_rss_mb": train_rss}
+            "full_read_rss_mb": full_rss, "train_dt_s": train_s, "train_dt_rss_mb": train_rss,
+            "train_hgb_s": hgb_s, "train_hgb_rss_mb": hgb_rss, "report_s": report_s, "report_rss_mb": report_rss}
 
 
 def run_size(n: int, frames: int, every: int, read: bool = True, writer: str = "", min_growth: float = 0.25,
@@ -166,13 +161,15 @@ def run_size(n: int, frames: int, every: int, read: bool = True, writer: str = "
         else:
             if root.exists():
                 raise FileExistsError(f"{root} exists; the writer needs a fresh folder (or pass --reuse)")
-            argv = [str(root), str(n), str(frames), str(every), writer, str(min_growth)]
+            argv = [str(root), str(n), str(frames), str(every), writer, str(min_growth),
+                    str(Path(__file__).resolve().parent)]
             out, wall, _ = _measured([sys.executable, "-c", _CHILD, *argv])
             row = {**json.loads(out.strip().splitlines()[-1]), "wall_s": wall}
             if keep:
                 row_file.write_text(json.dumps(row, indent=2) + "\n")
         none = dict.fromkeys(("info_s", "info_rss_mb", "groups_view_s", "groups_rss_mb", "groups", "full_read_s",
-                              "full_read_rss_mb", "train_dt_s", "train_dt_rss_mb"))
+                              "full_read_rss_mb", "train_dt_s", "train_dt_rss_mb", "train_hgb_s", "train_hgb_rss_mb",
+                              "report_s", "report_rss_mb"))
         return {**row, **(_read_back(root, Path(tmp)) if read else none)}
 
 
@@ -182,7 +179,8 @@ _COLUMNS = [  # title, key, width, decimals of the printed table
     ("writer MB", "writer_peak_rss_mb", 9, 0), ("files", "files", 5, 0), ("info s", "info_s", 7, 1),
     ("info MB", "info_rss_mb", 7, 0), ("groups", "groups", 8, 0), ("groups s", "groups_view_s", 8, 1),
     ("groups MB", "groups_rss_mb", 9, 0), ("full s", "full_read_s", 6, 1), ("full MB", "full_read_rss_mb", 7, 0),
-    ("dt s", "train_dt_s", 6, 1), ("dt MB", "train_dt_rss_mb", 6, 0),
+    ("dt s", "train_dt_s", 6, 1), ("dt MB", "train_dt_rss_mb", 6, 0), ("hgb s", "train_hgb_s", 6, 1),
+    ("hgb MB", "train_hgb_rss_mb", 6, 0), ("report s", "report_s", 8, 1), ("report MB", "report_rss_mb", 9, 0),
 ]
 
 
@@ -198,7 +196,9 @@ def _plot(rows: list[dict], path: Path) -> None:
     steps = [("writer", "writer_s", "writer_peak_rss_mb"), ("dataset info", "info_s", "info_rss_mb"),
              ("load_frames(columns=FRAME_INPUTS) + groups_view", "groups_view_s", "groups_rss_mb"),
              ("load_frames (every column)", "full_read_s", "full_read_rss_mb"),
-             ("train --model dt", "train_dt_s", "train_dt_rss_mb")]
+             ("train --model dt", "train_dt_s", "train_dt_rss_mb"),
+             ("train --model hgb", "train_hgb_s", "train_hgb_rss_mb"),
+             ("report --models dt --folds 10", "report_s", "report_rss_mb")]
     for label, t_key, m_key in steps:
         if all(r.get(t_key) is not None for r in rows):
             ax_t.plot(n, [r[t_key] / r["episodes"] * 1000 for r in rows], "o-", label=label)

@@ -19,24 +19,12 @@ import statistics
 import time
 from pathlib import Path
 
-import numpy as np
+from synthetic_episodes import full_synthetic_episode  # beside this script
 
 from graspprim.dataset import DatasetWriter
-from graspprim.dataset.schema import EPISODE_FEATURES
-from graspprim.dataset.synthetic import synthetic_episode
 
 EVERY = 25  # consolidate every 25 staged episodes, as `graspprim collect` does
 MIN_GROWTH = 0.25  # ... once they are a quarter of the open data file (the collection loop's rule)
-
-
-def _episode(index: int, n_frames: int = 150):
-    """A synthetic episode with every declared feature (a ramp where the maker fills none)."""
-    record = synthetic_episode(index, n_frames=n_frames)
-    for name, spec in EPISODE_FEATURES.items():
-        if name not in record.frames:
-            ramp = np.linspace(0.0, 1.0, n_frames * spec["shape"][0]).reshape(n_frames, spec["shape"][0])
-            record.frames[name] = ramp.astype(spec["dtype"])
-    return record
 
 
 def append_round(root: Path, episodes: int) -> tuple[int, float]:
@@ -45,7 +33,7 @@ def append_round(root: Path, episodes: int) -> tuple[int, float]:
     start = json.loads((root / "meta" / "info.json").read_text())["total_episodes"]
     spent = 0.0
     for j in range(episodes):
-        record = _episode(start + j)  # made outside the timed writer calls
+        record = full_synthetic_episode(start + j)  # made outside the timed writer calls
         t0 = time.perf_counter()
         writer.add_episode(record)
         if j == episodes - 1:
