@@ -143,7 +143,7 @@ def perceive_object(result: SelectionResult) -> PerceivedObject | None:
     on_stand = bool(seg.plane is not None and flat and lowest - table > STAND_GAP_M)
     base = lowest if on_stand else min(table, lowest)
     axis_x = frame.R_object_to_world[:, 0]
-    centre_xy, outline, shape = np.asarray(frame.center_world[:2], dtype=float), None, "box"
+    centre_xy, shape = np.asarray(frame.center_world[:2], dtype=float), "box"
     sphere = None if on_stand or seg.plane is None else _sphere(seg.points_object, table, frame.extents[:2])
     if sphere is not None:
         centre_xy, shape = sphere[0][:2], "sphere"

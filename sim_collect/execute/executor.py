@@ -84,8 +84,8 @@ def run_trial(spec: ObjectSpec, policy: Policy, draw: Randomization, primitive: 
     rule = rule_primitive(spec, hand)
     source = grasp_source or ("fixed" if primitive else "rule")
     primitive = primitive or rule
-    env = GraspEnv(spec, primitive, hand=hand, randomization=draw)
-    env.aim(pose or plan_grasp(spec, primitive, hand))  # the catalog entry's geometry unless a pose is given
+    # the catalog entry's geometry unless a pose is given, planned here from the entry this trial was handed
+    env = GraspEnv(spec, primitive, hand=hand, randomization=draw, pose=pose or plan_grasp(spec, primitive, hand))
     obs = env.reset()
     t0 = obs.time_s
     # Only the oracle is handed the simulation; every other policy works from the measured observation alone.

@@ -158,11 +158,13 @@ class GraspEnv:
         timestep: physics step (s).
         suction: enable the suction cups (the vacuum pump).
         sensors: sensor model parameters.
+        pose: the pre-grasp pose of ``primitive`` to approach; ``None`` plans it on the catalog's geometry.
     """
 
     def __init__(self, spec: ObjectSpec, primitive: str, hand: HandConfig | None = None,
                  randomization: Randomization | None = None, seed: int = 0, frame_rate_hz: float = 100.0,
-                 timestep: float = 0.002, suction: bool = True, sensors: SensorConfig | None = None) -> None:
+                 timestep: float = 0.002, suction: bool = True, sensors: SensorConfig | None = None,
+                 pose: GraspPose | None = None) -> None:
         self.spec = spec
         self.primitive = check_primitive(primitive)
         self.hand = hand or HandConfig()
@@ -175,7 +177,7 @@ class GraspEnv:
         self.substeps = substeps
         self.frame_dt = substeps * timestep
         self.suction = suction
-        self.pose: GraspPose = plan_grasp(spec, primitive, self.hand)
+        self.aim(plan_grasp(spec, primitive, self.hand) if pose is None else pose)
         self._code = self.pose.code
         self.options = SceneOptions(
             timestep=timestep, friction_scale=self.rand.friction_scale, mass_scale=self.rand.mass_scale,
@@ -212,7 +214,7 @@ class GraspEnv:
         if pose.primitive != self.primitive:
             raise ConfigError(f"pose is for primitive {pose.primitive!r}, the environment was built for "
                               f"{self.primitive!r}")
-        self.pose = pose
+        self.pose: GraspPose = pose
 
     # -- lifecycle ---------------------------------------------------------------------------
     def reset(self, approach_time_s: float = 0.3, settle_time_s: float = 0.1) -> Observation:
