@@ -10,6 +10,7 @@ relative to the fingertips, which includes staying on the table), *crush* (squee
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -102,7 +103,7 @@ def try_hold(env: GraspEnv, trial: HoldTrial | None = None,
             state["outcome"] = OUTCOME_CRUSH
             raise _TrialOver
         if state["ref"] is not None:
-            state["slip"] = float(np.linalg.norm(probe.object_in_fingertip_frame() - state["ref"]))
+            state["slip"] = math.dist(probe.object_in_fingertip_frame().tolist(), state["ref"])
             if state["slip"] > trial.slip_tol_m:
                 state["outcome"] = OUTCOME_DROP
                 raise _TrialOver
@@ -111,7 +112,7 @@ def try_hold(env: GraspEnv, trial: HoldTrial | None = None,
 
     try:
         env.run(trial.settle_s, on_frame=watch)
-        state["ref"] = probe.object_in_fingertip_frame()
+        state["ref"] = probe.object_in_fingertip_frame().tolist()
         env.lift(trial.lift_m, trial.lift_s, on_frame=watch)
         env.run(trial.hold_s, on_frame=watch)
     except _TrialOver:

@@ -32,13 +32,13 @@ class ContactProbe:
         # hand_sensors_xml declares the pad and finger contact sensors back to back: read them as slices.
         pad0 = model.sensor_adr[model.sensor(f"contact_{PAD_NAMES[0]}").id]
         self.pad_block = slice(pad0, pad0 + len(PAD_NAMES) * PAD_CONTACT_DIM)
-        self.pad_found = slice(pad0, pad0 + len(PAD_NAMES) * PAD_CONTACT_DIM, PAD_CONTACT_DIM)
         finger0 = model.sensor_adr[model.sensor("contact_left_finger").id]
         self.finger_block = slice(finger0, finger0 + 8)  # (found, fx, fy, fz) per finger
         # Inner face of a left pad is +x of its link frame, of a right pad -x.
         self.pad_sign_list = [1.0 if p.startswith("left") else -1.0 for p in PAD_NAMES]
         self.pad_geom_list = self.pad_geom_ids.tolist()
         self.tip_body_ids = np.array([model.body("left_tip").id, model.body("right_tip").id])
+        self._left_tip, self._right_tip = (int(b) for b in self.tip_body_ids)
         self.hand_body_id = model.body("hand").id
         self._object_tables()
         self.seals = SuctionSeals(model, data, self.pad_geom_list, self.pad_sign_list,
@@ -54,6 +54,7 @@ class ContactProbe:
             adr, num = model.flex_vertadr[self.flex_id], model.flex_vertnum[self.flex_id]
             self.vert_slice = slice(adr, adr + num)
             self.rim_vert_ids = self._rim_vertices()
+            self._rim_rows = adr + self.rim_vert_ids  # rows of flexvert_xpos: one gather per frame
         else:
             self.object_body_id = model.body(OBJECT_BODY).id
 
@@ -74,11 +75,10 @@ class ContactProbe:
 
     def covered_pads(self) -> list[bool]:
         """8 bools: the cups the object seals now (:meth:`SuctionSeals.sealed`, for pads touching it)."""
-        d = self.data
-        if not d.sensordata[self.pad_found].any():  # no pad touches the object: the common case
+        flat = self.data.sensordata[self.pad_block].tolist()  # per pad: found, force, centroid
+        if not any(flat[::PAD_CONTACT_DIM]):  # no pad touches the object
             return [False] * len(PAD_NAMES)
-        block = d.sensordata[self.pad_block].reshape(len(PAD_NAMES), PAD_CONTACT_DIM)  # found, force, centroid
-        return self.seals.sealed_pads(block.tolist())
+        return self.seals.sealed_pads([flat[k:k + PAD_CONTACT_DIM] for k in range(0, len(flat), PAD_CONTACT_DIM)])
 
     # -- ground truth --------------------------------------------------------------------------
     def object_position(self) -> np.ndarray:
@@ -90,12 +90,17 @@ class ContactProbe:
     def object_in_fingertip_frame(self) -> np.ndarray:
         """Object centre relative to the fingertips' midpoint, in the hand frame (m), shape (3,).
 
-        Slip is measured against this, not the wrist, because the soft fingers sag under load.
+        Slip is measured against this, not the wrist, because the soft fingers sag under load. Plain floats:
+        it runs at every frame of every lift and hold.
         """
         d = self.data
-        mid = d.xpos[self.tip_body_ids].mean(axis=0)
-        rot = d.xmat[self.hand_body_id].reshape(3, 3)
-        return rot.T @ (self.object_position() - mid)
+        lx, ly, lz = d.xpos[self._left_tip].tolist()
+        rx, ry, rz = d.xpos[self._right_tip].tolist()
+        ox, oy, oz = (self.object_position() if self.soft else d.xpos[self.object_body_id]).tolist()
+        vx, vy, vz = ox - 0.5 * (lx + rx), oy - 0.5 * (ly + ry), oz - 0.5 * (lz + rz)
+        r = d.xmat[self.hand_body_id].tolist()  # row-major: rot.T @ v
+        return np.array((r[0] * vx + r[3] * vy + r[6] * vz, r[1] * vx + r[4] * vy + r[7] * vz,
+                         r[2] * vx + r[5] * vy + r[8] * vz))
 
     def deform_rate(self) -> float:
         """Long over short axis of the cup's rim (>= 1), from the rim vertices' covariance.
@@ -106,6 +111,7 @@ class ContactProbe:
         """
         if not self.soft:
             return 1.0
-        rim = self.data.flexvert_xpos[self.vert_slice][self.rim_vert_ids]
-        ev = np.linalg.eigvalsh(np.cov((rim - rim.mean(axis=0)).T))
-        return float(np.sqrt(ev[2] / max(ev[1], 1e-12)))
+        rim = self.data.flexvert_xpos[self._rim_rows]
+        centred = rim - rim.sum(axis=0) / len(rim)
+        ev = np.linalg.eigvalsh(centred.T @ centred)  # the scatter matrix: the covariance's eigenvalue ratios
+        return float(np.sqrt(ev[2] / max(ev[1], 1e-12 * (len(rim) - 1))))

@@ -73,7 +73,6 @@ class SuctionSeals:
         self.cfg = cfg or SealConfig()
         self.pad_geoms = [int(g) for g in pad_geom_ids]
         self.pad_signs = [float(s) for s in pad_signs]
-        self._pad_geom_array = np.array(self.pad_geoms)
         self.pad_bodies = [int(model.geom_bodyid[g]) for g in self.pad_geoms]
         self.object_body_id = object_body_id
         self.flex_id = flex_id
@@ -87,6 +86,7 @@ class SuctionSeals:
         self._geomid = np.array([-1], dtype=np.int32)
         self._half_thickness = [float(model.geom_size[g, 0]) for g in self.pad_geoms]  # box pads' half depth
         self._cos2 = self.cfg.cover_cos_min**2
+        self._reuse_tol = (self.cfg.reuse_tol_m, self.cfg.reuse_tol_rad)
         # Per pad: (face position and normal in the object's frame, verdict) of the last ray check.
         self._cache: list[tuple[float, ...] | None] = [None] * len(self.pad_geoms)
         if len(self.pad_geoms) != len(PAD_NAMES):
@@ -128,12 +128,11 @@ class SuctionSeals:
         touching = [i for i, row in enumerate(contact_rows) if row[0] > 0]
         if not touching:
             return out
-        d = self.data
-        xmat = d.geom_xmat[self._pad_geom_array].tolist()
-        xpos = d.geom_xpos[self._pad_geom_array].tolist()
+        xmat, xpos = self.data.geom_xmat, self.data.geom_xpos
         pose = self._object_pose()
         for i in touching:
-            out[i] = self._sealed(i, contact_rows[i][1:4], xmat[i], xpos[i], pose)
+            g = self.pad_geoms[i]
+            out[i] = self._sealed(i, contact_rows[i][1:4], xmat[g].tolist(), xpos[g].tolist(), pose)
         return out
 
     def _object_pose(self) -> tuple[list[float], list[float]] | None:
@@ -163,7 +162,7 @@ class SuctionSeals:
                    q[1] * nx + q[4] * ny + q[7] * nz, q[2] * nx + q[5] * ny + q[8] * nz)
             cached = self._cache[i]
             if cached is not None:
-                tol_m, tol_rad = self.cfg.reuse_tol_m, self.cfg.reuse_tol_rad
+                tol_m, tol_rad = self._reuse_tol
                 if (abs(key[0] - cached[0]) < tol_m and abs(key[1] - cached[1]) < tol_m
                         and abs(key[2] - cached[2]) < tol_m and abs(key[3] - cached[3]) < tol_rad
                         and abs(key[4] - cached[4]) < tol_rad and abs(key[5] - cached[5]) < tol_rad):
