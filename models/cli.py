@@ -99,6 +99,7 @@ def _train_hold(datasets: list[Path], model: str, seed: int, history: int, cv_fo
         CONFIRM_FRAMES,
         POLICY,
         TAU_GRID,
+        TAU_OBJECTIVE,
         cross_val_hold,
         hold_policy_scores,
         hold_target,
@@ -136,8 +137,8 @@ def _train_hold(datasets: list[Path], model: str, seed: int, history: int, cv_fo
              "label": "hold-ability: outcome == 1 (stopping at this group holds)",
              "decision_threshold": tau, "decision_confirm_frames": CONFIRM_FRAMES, "decision_rule": POLICY,
              "threshold_tuning": {"grid": list(TAU_GRID), "inner_folds": inner_folds, "seed": seed,
-                                  "objective": "hold rate of the confirmed policy on inner episode-grouped "
-                                               "folds of the whole training set"}}
+                                  "objective": f"{TAU_OBJECTIVE}, on inner episode-grouped folds of the whole "
+                                               "training set"}}
     card = build_card(task="hold", model=model, estimator=estimator, features=common["features"], history=history,
                       dataset=None, n_rows=len(y), n_positives=n_pos, fit_seconds=fit_s, seed=seed, cv=cv,
                       extra=extra, inputs=inputs, datasets=common["datasets"])

@@ -28,7 +28,7 @@ import pandas as pd
 from sklearn.model_selection import GroupKFold, StratifiedGroupKFold
 
 __all__ = ["DATASET_SPLIT", "REQUIRED_COLUMNS", "SPLIT_NAMES", "Fold", "OutOfFold", "best_hold_threshold",
-           "first_stop_hold_rate",
+           "first_stop_codes", "first_stop_hold_rate",
            "check_groups", "cross_val_predict", "dataset_folds", "episode_folds", "hold_rate_threshold",
            "inner_scores", "n_datasets", "object_folds", "split_folds", "splits_for"]
 
@@ -269,18 +269,30 @@ def _episode_spans(episode: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return starts, np.r_[starts[1:], len(episode)] - 1
 
 
-def _first_stop_hold_rate(stop: np.ndarray, outcome: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> float:
-    """Share of episodes whose first ``stop`` row (the last row without one) holds."""
+def _first_stop_codes(stop: np.ndarray, outcome: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """Outcome of each episode at its first ``stop`` row (its last row's without one), shape (n_episodes,)."""
     n = len(stop)
     first = np.minimum.reduceat(np.where(stop, np.arange(n), n), starts)
-    return float(np.mean(outcome[np.where(first < n, first, ends)] == 1))
+    return outcome[np.where(first < n, first, ends)]
+
+
+def _first_stop_hold_rate(stop: np.ndarray, outcome: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> float:
+    """Share of episodes whose first ``stop`` row (the last row without one) holds."""
+    return float(np.mean(_first_stop_codes(stop, outcome, starts, ends) == 1))
+
+
+def first_stop_codes(stop: np.ndarray, outcome: np.ndarray, episode: np.ndarray) -> np.ndarray:
+    """Outcome code (0 drop, 1 hold, 2 crush) of each episode stopped at its first ``stop`` row (its last row's
+    without one): the ``outcome`` column of :func:`~graspprim.models.evaluation.metrics.first_stop_outcomes`,
+    vectorised for tuning loops; rows must be in episode/group order. Shape (n_episodes,)."""
+    return _first_stop_codes(np.asarray(stop, bool), np.asarray(outcome), *_episode_spans(np.asarray(episode)))
 
 
 def first_stop_hold_rate(stop: np.ndarray, outcome: np.ndarray, episode: np.ndarray) -> float:
     """Hold rate of stopping at each episode's first ``stop`` row (its last row's outcome without one): the
     overall hold rate of :func:`~graspprim.models.evaluation.metrics.first_stop_outcomes`, vectorised for
     tuning loops; rows must be in episode/group order."""
-    return _first_stop_hold_rate(np.asarray(stop, bool), np.asarray(outcome), *_episode_spans(np.asarray(episode)))
+    return float(np.mean(first_stop_codes(stop, outcome, episode) == 1))
 
 
 def _hold_rates(score: np.ndarray, outcome: np.ndarray, episode: np.ndarray, thresholds: np.ndarray) -> np.ndarray:

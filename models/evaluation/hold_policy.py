@@ -13,15 +13,19 @@ held executions from 68 % to 77 % (episode folds) and 52 % to 56 % (object folds
 3.1 %; 3 frames gave 75 %, and tuning the count per fold gained nothing over a fixed 6.
 
 tau is never chosen on a test fold: :func:`tune_tau` splits the training rows it is given into inner
-episode-grouped folds (:func:`graspprim.models.evaluation.cv.inner_scores`), scores them out-of-fold, and picks the
-candidate of :data:`TAU_GRID` with the highest inner stop-at-first-positive hold rate
-(:func:`graspprim.models.evaluation.cv.best_hold_threshold`). :func:`cross_val_hold` runs the outer folds through
+episode-grouped folds (:func:`graspprim.models.evaluation.cv.inner_scores`), scores them out-of-fold, and picks
+among the candidates of :data:`TAU_GRID` by :func:`select_tau`: of the taus whose inner hold rate is within one
+standard error of the best, the one with the fewest crushes (the paper's grasp is firm *and* delicate). Neighbouring
+taus differ in hold rate by less than its sampling error, while their crushes do not: on the 510 view-pose
+executions the highest inner hold rate put the ``hgb`` ``paper+load`` model at tau 0.80, which closed fully on 12
+of 90 closed-loop trials and crushed them (13.3 %), where 0.75 crushed 4.4 % and held more (73.3 against 68.9 %). :func:`cross_val_hold` runs the outer folds through
 :func:`graspprim.models.evaluation.cv.cross_val_predict` with that tuning, and :func:`hold_policy_scores` turns the
 out-of-fold P(hold) and per-fold tau into outcome rates (:func:`graspprim.models.evaluation.metrics.outcome_rates`).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -30,11 +34,11 @@ import numpy.typing as npt
 import pandas as pd
 from sklearn.metrics import roc_auc_score
 
-from graspprim.models.evaluation.cv import Fold, OutOfFold, cross_val_predict, first_stop_hold_rate, inner_scores
+from graspprim.models.evaluation.cv import Fold, OutOfFold, cross_val_predict, first_stop_codes, inner_scores
 from graspprim.models.evaluation.metrics import confirm_decisions, first_stop_outcomes, outcome_rates
 
-__all__ = ["CONFIRM_FRAMES", "DEFAULT_TAU", "POLICY", "TAU_GRID", "cross_val_hold", "hold_policy_scores",
-           "hold_target", "policy_outcomes", "tune_tau"]
+__all__ = ["CONFIRM_FRAMES", "DEFAULT_TAU", "POLICY", "TAU_GRID", "TAU_OBJECTIVE", "cross_val_hold",
+           "hold_policy_scores", "hold_target", "policy_outcomes", "select_tau", "tune_tau"]
 
 TAU_GRID = tuple(round(0.5 + 0.05 * i, 2) for i in range(10))
 """Candidate thresholds on P(hold): 0.50, 0.55, ..., 0.95."""
@@ -44,6 +48,8 @@ CONFIRM_FRAMES = 6
 """Consecutive frames (decision moments) P(hold) must stay >= tau before the hand stops."""
 POLICY = (f"stop once P(hold) >= tau for {CONFIRM_FRAMES} consecutive frames (tau tuned on inner episode folds of "
           "the training set)")
+TAU_OBJECTIVE = ("fewest inner crushes among the taus whose inner hold rate of the confirmed policy is within one "
+                 "standard error of the best (ties: the higher hold rate, then the lower tau)")
 
 
 def hold_target(groups: pd.DataFrame) -> np.ndarray:
@@ -73,8 +79,8 @@ def policy_outcomes(groups: pd.DataFrame, p_hold: npt.ArrayLike, tau: float | np
 def tune_tau(make: Callable[[], Any], X: Any, groups: pd.DataFrame, train: np.ndarray, seed: int = 0,
              inner_folds: int = 2, grid: Sequence[float] = TAU_GRID,
              confirm_frames: int = CONFIRM_FRAMES) -> float:
-    """tau maximising the inner hold rate of the confirmed policy (:data:`CONFIRM_FRAMES`), from the training
-    rows ``train`` only.
+    """tau of the confirmed policy (:data:`CONFIRM_FRAMES`) chosen by :func:`select_tau` on inner folds of the
+    training rows ``train`` only.
 
     Args:
         make: Estimator factory with ``predict_proba``.
@@ -83,7 +89,7 @@ def tune_tau(make: Callable[[], Any], X: Any, groups: pd.DataFrame, train: np.nd
         train: Indices of the training rows; no other row of ``X`` or ``groups`` is read.
         seed: Seed of the inner folds.
         inner_folds: Number of inner episode-grouped folds.
-        grid: Candidate thresholds (ties go to the lowest).
+        grid: Candidate thresholds (ties as :func:`select_tau` breaks them).
         confirm_frames: Consecutive frames the policy waits for (:data:`CONFIRM_FRAMES`).
 
     Returns:
@@ -97,9 +103,31 @@ def tune_tau(make: Callable[[], Any], X: Any, groups: pd.DataFrame, train: np.nd
     rows = groups.iloc[train]
     candidates = np.sort(np.asarray(grid, float))
     outcome, episode = rows["outcome"].to_numpy(), rows["episode_index"].to_numpy()
-    rates = [first_stop_hold_rate(confirm_decisions(rows, score >= tau, confirm_frames), outcome, episode)
-             for tau in candidates]
-    return float(candidates[int(np.argmax(rates))])  # ties go to the lowest
+    codes = np.array([first_stop_codes(confirm_decisions(rows, score >= tau, confirm_frames), outcome, episode)
+                      for tau in candidates])  # (n_taus, n_episodes)
+    return select_tau(candidates, (codes == 1).mean(axis=1), (codes == 2).mean(axis=1), codes.shape[1])
+
+
+def select_tau(candidates: npt.ArrayLike, hold: npt.ArrayLike, crush: npt.ArrayLike, n_episodes: int) -> float:
+    """The most delicate tau of those that hold as often as the best, within its sampling error
+    (:data:`TAU_OBJECTIVE`: the one-standard-error rule, on crushes).
+
+    Args:
+        candidates: Thresholds, shape (k,).
+        hold: Hold rate of the policy at each threshold, shape (k,).
+        crush: Crush rate at each threshold, shape (k,).
+        n_episodes: Executions the rates were measured on (the standard error is that of the best hold rate,
+            sqrt(h (1 - h) / n)).
+
+    Returns:
+        The chosen threshold.
+    """
+    candidates, hold, crush = (np.asarray(v, dtype=np.float64) for v in (candidates, hold, crush))
+    best = float(hold.max())
+    margin = math.sqrt(best * (1.0 - best) / max(1, n_episodes))
+    eligible = np.flatnonzero(hold >= best - margin - 1e-12)
+    chosen = min(eligible, key=lambda i: (crush[i], -hold[i], candidates[i]))
+    return float(candidates[chosen])
 
 
 def cross_val_hold(model: str, make: Callable[[], Any], X: Any, groups: pd.DataFrame, folds: Sequence[Fold],

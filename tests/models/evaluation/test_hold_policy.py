@@ -16,6 +16,7 @@ from graspprim.models.evaluation.hold_policy import (
     hold_policy_scores,
     hold_target,
     policy_outcomes,
+    select_tau,
     tune_tau,
 )
 from graspprim.models.evaluation.metrics import confirm_decisions, first_stop_outcomes, outcome_rates
@@ -123,6 +124,41 @@ def test_tau_is_tuned_to_skip_a_spurious_bump(groups):
     # the hand, while the holds (several groups) do.
     assert (groups["n_frames"] < CONFIRM_FRAMES).all()
     assert policy_outcomes(groups, X[:, 0], 0.7)["overall"] == _oracle(groups)["overall"]
+
+
+def test_select_tau_prefers_fewer_crushes_within_the_hold_rates_sampling_error():
+    """Of taus holding within one standard error of the best, the one with the fewest crushes wins; a tau that
+    crushes nothing but holds clearly less is not chosen; with equal crushes the higher hold rate wins."""
+    taus = [0.6, 0.7, 0.8]
+    # n = 400 at a best hold rate of 0.75: one standard error is sqrt(0.75 * 0.25 / 400) ~ 0.0217
+    assert select_tau(taus, [0.74, 0.75, 0.72], [0.02, 0.08, 0.00], 400) == 0.6  # 0.72 is 1.4 SE below
+    assert select_tau(taus, [0.74, 0.75, 0.60], [0.02, 0.08, 0.00], 400) == 0.6
+    assert select_tau(taus, [0.60, 0.75, 0.74], [0.00, 0.02, 0.02], 400) == 0.7  # equal crushes: higher hold
+    assert select_tau(taus, [0.75, 0.75, 0.75], [0.01, 0.01, 0.01], 400) == 0.6  # full tie: the lowest tau
+    # few executions (one standard error ~ 0.089): the crush-free 0.72 is in, 0.70 is not
+    assert select_tau(taus, [0.70, 0.80, 0.72], [0.00, 0.10, 0.00], 20) == 0.8
+
+
+def test_tune_tau_trades_a_sliver_of_hold_rate_for_no_crushes(groups):
+    """Designed scores: holds score 0.92, except one execution whose holds score only 0.77 and whose closing ends
+    crushed; two others show a 0.78 drop bump first. tau 0.80 holds one execution more than 0.75 (31 vs 30 of
+    40, well within one standard error) but closes the 0.77 one fully and crushes it: the delicate tau wins."""
+    g = groups.copy()
+    outcome = g["outcome"].to_numpy().copy()
+    episode, index = g["episode_index"].to_numpy(), g["group_index"].to_numpy()
+    score = np.where(outcome == 1, 0.92, 0.1)
+    weak = episode == 1
+    score[weak & (outcome == 1)] = 0.77
+    outcome[np.flatnonzero(weak)[-1]] = 2  # closing fully crushes it
+    bumped = np.isin(episode, [2, 3]) & (index == 1)
+    assert (outcome[bumped] == 0).all()
+    score[bumped] = 0.78
+    g["outcome"] = outcome
+    X = np.column_stack([score, np.arange(len(g))])
+    at = {t: policy_outcomes(g, score, t, confirm_frames=1)["overall"] for t in (0.75, 0.8)}
+    assert at[0.8]["hold"] > at[0.75]["hold"] and at[0.8]["crush"] > 0 == at[0.75]["crush"]  # the designed trade
+    tau = tune_tau(_ColumnScore, X, g, np.arange(len(g)), seed=0, confirm_frames=1)
+    assert tau <= 0.75 and policy_outcomes(g, score, tau, 1)["overall"]["crush"] == 0.0
 
 
 def test_tau_reads_only_training_rows(groups):

@@ -41,7 +41,8 @@ def two_sets():
 def test_paper_rows_are_those_of_before_input_sets(two_sets) -> None:
     """With the load present and both sets run, the paper rows equal the numbers recorded before input sets
     existed (commit a64df43: same table, same config; the hold-policy rates and taus as re-recorded when the
-    policy began to wait for CONFIRM_FRAMES consecutive frames)."""
+    policy began to wait for CONFIRM_FRAMES consecutive frames, and again when tau began to be chosen by
+    select_tau's fewest-crushes-within-one-standard-error rule)."""
     _, _, result, _ = two_sets
     assert result.inputs == ("paper", "paper+load")
     assert _golden_view(result.metrics) == json.loads(GOLDEN.read_text())
