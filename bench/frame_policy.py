@@ -3,12 +3,17 @@
 The report scores a policy on paper-style groups; the executor asks it on every 10 ms frame with that frame's
 load. This benchmark replays every collected execution frame by frame: a model trained on the training folds
 (on paper groups or on every frame) gives P(hold) per frame of a test execution, the hand stops once P(hold) >=
-tau has held for ``k`` frames (tau tuned on inner folds of the training executions only), and the execution
-ends in that frame's physics label (``outcome``; the last frame's when it never stops). Splits: new draws of
+tau has held for ``k`` frames (tau chosen as ``graspprim train`` chooses it, :func:`select_tau`, on inner folds of
+the training executions only), and the execution ends in that frame's physics label (``outcome``; the last
+frame's when it never stops). Splits: new draws of
 the training objects (episode folds) and unseen objects (object folds). It also gives a memorising bound: an
 unpruned tree fitted and scored on the very same frames -- no memoryless policy on those inputs does better.
 
-    python bench/frame_policy.py /data/d0 /data/d1 /data/d2 [--confirm 1 6] [--folds 5]
+``--hypothetical-force`` adds the same policy with a sensor the hand does not have: the contact force at the
+8 tactile sites (the simulation's own, summed per frame, with a 5 % gain error and 0.05 N of noise), i.e. what
+an analogue fingertip force array would read -- whether a richer pre-lift sensor closes the gap to the oracle.
+
+    python bench/frame_policy.py /data/d0 /data/d1 /data/d2 [--confirm 1 6] [--folds 5] [--hypothetical-force]
 
 Prints a table and writes ``bench/results/frame_policy.json``.
 """
@@ -27,7 +32,7 @@ from sklearn.tree import DecisionTreeClassifier
 
 from graspprim.dataset.groups import groups_view
 from graspprim.dataset.reader import load_frames
-from graspprim.models.evaluation.hold_policy import TAU_GRID
+from graspprim.models.evaluation.hold_policy import TAU_GRID, select_tau
 from graspprim.models.evaluation.metrics import confirm_decisions
 from graspprim.models.features import current_features
 from graspprim.models.inputs import binned_load_for
@@ -38,6 +43,9 @@ RESULTS = Path(__file__).resolve().parent / "results" / "frame_policy.json"
 VARIANTS = (("dt paper, groups", "dt", "paper", "groups"), ("dt paper+load, groups", "dt", "paper+load", "groups"),
             ("dt paper+load, frames", "dt", "paper+load", "frames"),
             ("hgb paper+load, groups", "hgb", "paper+load", "groups"))
+#: The hypothetical sensor's variant: hgb on paper+load groups plus the summed fingertip force (N).
+FORCE_VARIANT = ("hgb paper+load+force (hypothetical)", "hgb", "paper+load", "groups")
+TOUCH_COLUMNS = tuple(f"priv_touch_n_T{i}" for i in range(8))
 
 
 def read_frames(paths: list[str]) -> pd.DataFrame:
@@ -87,7 +95,9 @@ class Replay:
 
 def fit_predict(model: str, inputs: str, X: np.ndarray, y: np.ndarray, train_rows: np.ndarray,
                 test_rows: np.ndarray) -> np.ndarray:
-    est = make_estimator(model, 0, inputs).fit(X[train_rows], y[train_rows])
+    est = make_estimator(model, 0, inputs)
+    est.set_params(current__n_features=X.shape[1])  # every column of X: the group's, plus any extra sensor
+    est.fit(X[train_rows], y[train_rows])
     p = np.zeros(len(X))
     p[test_rows] = est.predict_proba(X[test_rows])[:, 1]
     return p
@@ -104,7 +114,8 @@ def evaluate(replay: Replay, X: np.ndarray, y: np.ndarray, trainable: np.ndarray
         for a, b in GroupKFold(2).split(train_ep, groups=labels[train_ep]):
             fit = np.isin(replay.of_row, train_ep[a]) & trainable
             inner_p += fit_predict(model, inputs, X, y, fit, np.isin(replay.of_row, train_ep[b]))
-        tau = max(TAU_GRID, key=lambda t: np.mean(replay.outcomes(inner_p, t, confirm, train_ep) == 1))
+        inner = np.array([replay.outcomes(inner_p, t, confirm, train_ep) for t in TAU_GRID])  # (n_taus, n_train)
+        tau = select_tau(TAU_GRID, (inner == 1).mean(axis=1), (inner == 2).mean(axis=1), len(train_ep))
         p = fit_predict(model, inputs, X, y, np.isin(replay.of_row, train_ep) & trainable,
                         np.isin(replay.of_row, test_ep))
         results.append(replay.outcomes(p, tau, confirm, test_ep))
@@ -119,12 +130,25 @@ def memorised_bound(replay: Replay, X: np.ndarray, y: np.ndarray, confirm: int) 
     return max(float(np.mean(replay.outcomes(p, t, confirm, every) == 1)) for t in TAU_GRID)
 
 
+def fingertip_force(frames: pd.DataFrame, seed: int = 0) -> np.ndarray:
+    """The hypothetical sensor: summed contact force at the tactile sites (N), 5 % gain error and 0.05 N noise,
+    shape (n_frames, 1)."""
+    missing = [c for c in TOUCH_COLUMNS if c not in frames]
+    if missing:
+        raise SystemExit(f"--hypothetical-force needs the privileged columns {missing} in every dataset")
+    rng = np.random.default_rng(seed)
+    force = frames[list(TOUCH_COLUMNS)].to_numpy(np.float64).sum(axis=1)
+    return (force * (1.0 + 0.05 * rng.standard_normal(len(force))) + 0.05 * rng.standard_normal(len(force)))[:, None]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("datasets", nargs="+", help="dataset folders with the servo load (L_Nm)")
     parser.add_argument("--confirm", type=int, nargs="+", default=[1, 6], help="confirmation frame counts")
     parser.add_argument("--folds", type=int, default=5, help="outer folds")
     parser.add_argument("--out", type=Path, default=RESULTS)
+    parser.add_argument("--hypothetical-force", action="store_true",
+                        help="also the hgb policy with a fingertip force sensor the hand lacks (privileged)")
     args = parser.parse_args()
     frames = read_frames(args.datasets)
     replay = Replay(frames)
@@ -136,8 +160,11 @@ def main() -> None:
     print(f"{len(replay.episodes)} executions, {len(frames)} frames, {int(starts.sum())} groups; "
           f"first-hold oracle {oracle:.3f}")
     print(f"{'policy':28s} {'k':>2s} {'split':9s} {'hold':>6s} {'drop':>6s} {'crush':>6s}")
-    for label, model, inputs, on in VARIANTS:
+    force = fingertip_force(frames) if args.hypothetical_force else None
+    for label, model, inputs, on in VARIANTS + ((FORCE_VARIANT,) if args.hypothetical_force else ()):
         X = current_features(frames, inputs, binned_load_for(model) and inputs != "paper")
+        if label == FORCE_VARIANT[0]:
+            X = np.c_[X, force]
         trainable = starts if on == "groups" else np.ones(len(frames), bool)
         for k in args.confirm:
             for split in ("episodes", "objects"):
@@ -150,6 +177,10 @@ def main() -> None:
     for inputs, binned in (("paper", False), ("paper+load", True), ("paper+load", False)):
         name = f"{inputs}{' (L binned)' if binned else ' (L raw)' if inputs != 'paper' else ''}"
         bounds[name] = memorised_bound(replay, current_features(frames, inputs, binned), y, 1)
+        print(f"memorised bound {name:24s} hold {bounds[name]:.3f}")
+    if force is not None:
+        name = "paper+load (L raw) + force"
+        bounds[name] = memorised_bound(replay, np.c_[current_features(frames, "paper+load", False), force], y, 1)
         print(f"memorised bound {name:24s} hold {bounds[name]:.3f}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"datasets": [str(p) for p in args.datasets], "n_executions": len(replay.episodes),

@@ -17,6 +17,9 @@ Usage::
 
     python bench/service_latency.py                     # trains dt (+ temporal) on /work/datasets/default_510
     python bench/service_latency.py --models DIR --seconds 10 --priorities 0 20
+
+A ``dt_load`` folder under ``--models`` (a ``paper+load`` tree) adds a ``POST /v1/stop`` row whose requests
+carry ``load_nm``, beside the ``paper`` tree's in the same run.
 """
 
 from __future__ import annotations
@@ -37,6 +40,9 @@ import numpy as np
 DATASET = Path("/work/datasets/default_510")
 OUT = Path(__file__).parent / "results" / "service_latency.json"
 GROUP = {"mode": 2, "tactile": [1, 1, 0, 0, 1, 0, 0, 0], "pressure": [1, 1, 1, 0, 0, 0, 0, 0], "angle_deg": 62.5}
+#: A ``paper+load`` model's folder under ``--models`` (optional) and its request: the group plus the load (N·m).
+LOAD_MODEL = "dt_load"
+LOAD_GROUP = {**GROUP, "load_nm": 0.42}
 PERIOD = 1e-3  # s: the 1 kHz slot, also the deadline after each slot
 STAGGER = 250e-6  # s between the four streams' slots (independent control loops are not phase-locked)
 COUNTS = ("messages", "replies", "missed_1ms_deadlines", "missed_client_late", "missed_round_trip", "rtt_over_1ms")
@@ -109,9 +115,9 @@ def bench_in_process(models: Path, groups: list[dict]) -> dict:
     return out
 
 
-def bench_http(port: int, path: str, n: int) -> dict:
+def bench_http(port: int, path: str, n: int, group: dict = GROUP) -> dict:
     conn = http.client.HTTPConnection("127.0.0.1", port)
-    body = json.dumps(GROUP).encode()
+    body = json.dumps(group).encode()
     headers = {"content-type": "application/json"}
     samples, failed = [], 0
     for i in range(n + 200):
@@ -237,6 +243,9 @@ def main(argv: list[str] | None = None) -> dict:
                 print("HTTP ...", flush=True)
                 results["http_stop_compiled"] = bench_http(port, "/v1/stop?model=dt", args.http_requests)
                 results["http_stop_naive_sklearn"] = bench_http(port, "/v1/stop/naive?model=dt", args.http_requests)
+                if (models / LOAD_MODEL).is_dir():  # a paper+load tree: the same request with the servo load
+                    results["http_stop_compiled_load"] = bench_http(port, f"/v1/stop?model={LOAD_MODEL}",
+                                                                    args.http_requests, LOAD_GROUP)
             ws = bench_ws(port, priority, args.seconds, args.spin_us * 1e-6, texts, (models / "temporal").is_dir())
             ws["server_realtime"] = os.sched_getscheduler(proc.pid) & ~os.SCHED_RESET_ON_FORK == os.SCHED_FIFO
             ws["server_side_stream_histogram"] = server_stream_histogram(port)
@@ -253,6 +262,8 @@ def main(argv: list[str] | None = None) -> dict:
     results["targets"] = {
         "in_process_decision_p50_le_5us": ip["compiled_decide"]["p50_us"] <= 5.0,
         "http_stop_p50_le_2ms": results["http_stop_compiled"]["p50_us"] <= 2000.0,
+        **({"http_stop_load_p50_le_2ms": results["http_stop_compiled_load"]["p50_us"] <= 2000.0}
+           if "http_stop_compiled_load" in results else {}),
         **{f"ws_1_client_p99_le_1ms_{k}": w["one_stream"]["all"]["p99_us"] <= 1000.0 for k, w in results["ws"].items()},
         **{f"ws_4_streams_zero_missed_{k}": w["four_streams_one_process"]["missed_1ms_deadlines"] == 0
            for k, w in results["ws"].items()}}
@@ -271,6 +282,8 @@ def print_table(r: dict) -> None:
     rows = [(f"in-process {k}", v) for k, v in r["in_process"].items()]
     rows += [("HTTP POST /v1/stop (compiled)", r["http_stop_compiled"]),
              ("HTTP POST /v1/stop/naive (sklearn)", r["http_stop_naive_sklearn"])]
+    if "http_stop_compiled_load" in r:
+        rows.append((f"HTTP POST /v1/stop (compiled, {LOAD_MODEL}: paper+load)", r["http_stop_compiled_load"]))
     for key, w in r["ws"].items():
         rows += [(f"[{key}] machine floor (wake-up lateness)", {**w["machine_floor"],
                                                                "missed": w["machine_floor"]["late_over_1ms"]})]

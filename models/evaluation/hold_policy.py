@@ -16,9 +16,10 @@ tau is never chosen on a test fold: :func:`tune_tau` splits the training rows it
 episode-grouped folds (:func:`graspprim.models.evaluation.cv.inner_scores`), scores them out-of-fold, and picks
 among the candidates of :data:`TAU_GRID` by :func:`select_tau`: of the taus whose inner hold rate is within one
 standard error of the best, the one with the fewest crushes (the paper's grasp is firm *and* delicate). Neighbouring
-taus differ in hold rate by less than its sampling error, while their crushes do not: on the 510 view-pose
-executions the highest inner hold rate put the ``hgb`` ``paper+load`` model at tau 0.80, which closed fully on 12
-of 90 closed-loop trials and crushed them (13.3 %), where 0.75 crushed 4.4 % and held more (73.3 against 68.9 %). :func:`cross_val_hold` runs the outer folds through
+taus differ in hold rate by less than its sampling error, while their crushes do not: trained on the 510 view-pose
+executions, the highest inner hold rate put the ``hgb`` ``paper+load`` model at tau 0.80, which never stopped on 22
+of 180 closed-loop trials and crushed 25 (13.9 %); the rule puts it at 0.75: 6.1 % crushes and more holds (72.8
+against 67.2 % success on the same trials). :func:`cross_val_hold` runs the outer folds through
 :func:`graspprim.models.evaluation.cv.cross_val_predict` with that tuning, and :func:`hold_policy_scores` turns the
 out-of-fold P(hold) and per-fold tau into outcome rates (:func:`graspprim.models.evaluation.metrics.outcome_rates`).
 """

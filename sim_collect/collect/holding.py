@@ -14,8 +14,6 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import numpy as np
-
 from graspprim.dataset.schema import OUTCOME_CRUSH, OUTCOME_DROP, OUTCOME_HOLD, OUTCOME_NAMES
 from graspprim.sim_collect.world.env import GraspEnv
 
