@@ -38,7 +38,6 @@ class ContactProbe:
         self.pad_sign_list = [1.0 if p.startswith("left") else -1.0 for p in PAD_NAMES]
         self.pad_geom_list = self.pad_geom_ids.tolist()
         self.tip_body_ids = np.array([model.body("left_tip").id, model.body("right_tip").id])
-        self._left_tip, self._right_tip = (int(b) for b in self.tip_body_ids)
         self.hand_body_id = model.body("hand").id
         self._object_tables()
         self.seals = SuctionSeals(model, data, self.pad_geom_list, self.pad_sign_list,
@@ -94,10 +93,12 @@ class ContactProbe:
         it runs at every frame of every lift and hold.
         """
         d = self.data
-        lx, ly, lz = d.xpos[self._left_tip].tolist()
-        rx, ry, rz = d.xpos[self._right_tip].tolist()
+        tips = d.xpos[self.tip_body_ids].tolist()
+        n = len(tips)
         ox, oy, oz = (self.object_position() if self.soft else d.xpos[self.object_body_id]).tolist()
-        vx, vy, vz = ox - 0.5 * (lx + rx), oy - 0.5 * (ly + ry), oz - 0.5 * (lz + rz)
+        vx = ox - sum(t[0] for t in tips) / n
+        vy = oy - sum(t[1] for t in tips) / n
+        vz = oz - sum(t[2] for t in tips) / n
         r = d.xmat[self.hand_body_id].tolist()  # row-major: rot.T @ v
         return np.array((r[0] * vx + r[3] * vy + r[6] * vz, r[1] * vx + r[4] * vy + r[7] * vz,
                          r[2] * vx + r[5] * vy + r[8] * vz))
