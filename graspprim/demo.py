@@ -47,8 +47,9 @@ DEMO_MODELS: dict[str, tuple[str, ...]] = {
     "dt_hold_load": ("--model", "dt", "--target", "hold", "--inputs", "paper+load"),
     "hgb_hold_load": ("--model", "hgb", "--target", "hold", "--inputs", "paper+load"),
 }
-#: Where a fresh-clone demo was measured: its bare mj_step rate (steps/s) and its wall time (s).
-REFERENCE_STEP_RATE, REFERENCE_DEMO_S = 31_634.0, 15 * 60.0
+#: Where a fresh-clone demo was measured (README, *What `make demo` shows*): its bare mj_step rate (steps/s) and
+#: its wall time (s), install included.
+REFERENCE_STEP_RATE, REFERENCE_DEMO_S = 25_378.0, 13 * 60.0 + 3.0
 
 
 @dataclass(frozen=True)
